@@ -19,6 +19,11 @@ option(LTD_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 option(LTD_WERROR "Treat warnings as errors" OFF)
 
 add_compile_options(-Wall -Wextra)
+# ccache, when installed, makes rebuilds on 2 cores cheap (optional, not in CI).
+find_program(LTD_CCACHE ccache)
+if(LTD_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${LTD_CCACHE})
+endif()
 if(LTD_WERROR)
   add_compile_options(-Werror)
 endif()

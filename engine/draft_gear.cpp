@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -60,6 +61,7 @@ std::map<std::string, DraftGearType, std::less<>> load_builtin() {
 // ------------------------------------------------------- piecewise-linear
 
 // y(x) on ascending xs, linear beyond the last point with slope `tail`, clamped at the first.
+// (Used to build the curves; the hot path uses EdgeCurve::at.)
 double lerp(const std::vector<double>& xs, const std::vector<double>& ys, double x, double tail,
             double* slope) {
   if (x >= xs.back()) {
@@ -88,10 +90,49 @@ double gear_stroke(const std::vector<double>& stroke, const std::vector<double>&
 // Force vs connection gear stroke y (after the slack) of one edge curve of the
 // series pair: y(F) = x_front(F) + x_rear(F) + F/K_lock, exact on the union of
 // both gears' force breakpoints; beyond both gears solid the slope is K_lock.
-struct EdgeCurve {
-  std::vector<double> y, f;
-  double k_lock = 0.0;
-  double at(double yy, double* slope) const { return lerp(y, f, yy, k_lock, slope); }
+// Evaluation is O(1): a uniform bucket table over y gives the segment at the
+// bucket start, and a short forward scan the segment of y (same numbers as a
+// binary search: each segment's slope is precomputed by the same formula).
+class EdgeCurve {
+ public:
+  EdgeCurve() = default;
+  EdgeCurve(std::vector<double> y, std::vector<double> f, double k_lock)
+      : y_(std::move(y)), f_(std::move(f)), k_lock_(k_lock) {
+    const std::size_t n = y_.size();
+    slope_.resize(n - 1);
+    for (std::size_t k = 1; k < n; ++k) slope_[k - 1] = (f_[k] - f_[k - 1]) / (y_[k] - y_[k - 1]);
+    inv_width_ = static_cast<double>(kBuckets) / y_.back();
+    bucket_.resize(kBuckets);
+    std::size_t seg = 0;
+    for (std::size_t b = 0; b < kBuckets; ++b) {
+      const double y0 = static_cast<double>(b) / inv_width_;
+      while (seg + 2 < n && y_[seg + 1] <= y0) ++seg;
+      bucket_[b] = static_cast<std::uint32_t>(seg);
+    }
+  }
+  // f(y) and df/dy; y > 0.
+  double at(double y, double* slope) const {
+    if (y >= y_.back()) {
+      *slope = k_lock_;
+      return f_.back() + k_lock_ * (y - y_.back());
+    }
+    if (y <= 0.0) {
+      *slope = slope_[0];
+      return f_.front();
+    }
+    std::size_t b = static_cast<std::size_t>(y * inv_width_);
+    if (b >= kBuckets) b = kBuckets - 1;
+    std::size_t k = bucket_[b];
+    while (y_[k + 1] <= y) ++k;  // y < y_.back(): stops at the last segment
+    *slope = slope_[k];
+    return f_[k] + slope_[k] * (y - y_[k]);
+  }
+
+ private:
+  static constexpr std::size_t kBuckets = 64;
+  std::vector<double> y_, f_, slope_;
+  std::vector<std::uint32_t> bucket_;
+  double k_lock_ = 0.0, inv_width_ = 0.0;
 };
 
 EdgeCurve series(const DraftGearType& a, const DraftGearType& b, bool loading, double k_lock) {
@@ -102,13 +143,13 @@ EdgeCurve series(const DraftGearType& a, const DraftGearType& b, bool loading, d
   grid.insert(grid.end(), fb.begin(), fb.end());
   std::sort(grid.begin(), grid.end());
   grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
-  EdgeCurve c;
-  c.k_lock = k_lock;
-  for (double f : grid) {
-    c.f.push_back(f);
-    c.y.push_back(gear_stroke(a.stroke_m, fa, f) + gear_stroke(b.stroke_m, fb, f) + f / k_lock);
+  std::vector<double> y, f;
+  for (double force : grid) {
+    f.push_back(force);
+    y.push_back(gear_stroke(a.stroke_m, fa, force) + gear_stroke(b.stroke_m, fb, force) +
+                force / k_lock);
   }
-  return c;
+  return EdgeCurve(std::move(y), std::move(f), k_lock);
 }
 
 // Everything precomputed for one (front gear, rear gear, K_lock) combination.
@@ -118,7 +159,7 @@ struct PairModel {
   const DraftGearType* rear = nullptr;
   double k_lock = 0.0;
   EdgeCurve load, unload;
-  double h1, h2, h3, h4, h5, vc, mu_s, mu_k;
+  double h1, h2, h3, h4, h5, inv_h5, vc, mu_s, mu_k;
 };
 
 PairModel make_pair(const DraftGearType* front, const DraftGearType* rear, double k_lock) {
@@ -134,23 +175,23 @@ PairModel make_pair(const DraftGearType* front, const DraftGearType* rear, doubl
   m.h3 = mean(&DraftGearType::h3);
   m.h4 = mean(&DraftGearType::h4);
   m.h5 = mean(&DraftGearType::h5);
+  m.inv_h5 = 1.0 / m.h5;
   m.vc = mean(&DraftGearType::vc);
   m.mu_s = mean(&DraftGearType::mu_s);
   m.mu_k = mean(&DraftGearType::mu_k);
   return m;
 }
 
-// Per-model cache of pair models. The gear types must outlive the model (as
-// ConnectionParams already requires); lookups are thread-safe.
-class PairCache {
+// Pair models, deduplicated by (front, rear, K_lock). The gear types must
+// outlive the pairs (as ConnectionParams already requires).
+class PairStore {
  public:
-  const PairModel& get(const ConnectionParams& p) const {
+  const PairModel& get(const ConnectionParams& p) {
     const DraftGearType* f = p.front_gear ? p.front_gear : p.rear_gear;
     const DraftGearType* r = p.rear_gear ? p.rear_gear : p.front_gear;
     if (!f) throw std::invalid_argument("connection: no draft gear given");
     if (!(p.locked_stiffness_n_per_m > 0.0))
       throw std::invalid_argument("connection: locked stiffness must be > 0");
-    std::lock_guard<std::mutex> lock(mu_);
     for (const auto& m : models_)
       if (m->front == f && m->rear == r && m->k_lock == p.locked_stiffness_n_per_m) return *m;
     models_.push_back(std::make_unique<PairModel>(make_pair(f, r, p.locked_stiffness_n_per_m)));
@@ -158,8 +199,20 @@ class PairCache {
   }
 
  private:
+  std::vector<std::unique_ptr<PairModel>> models_;
+};
+
+// Thread-safe store for the one-connection evaluate() path (tests, tools).
+class PairCache {
+ public:
+  const PairModel& get(const ConnectionParams& p) const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return store_.get(p);
+  }
+
+ private:
   mutable std::mutex mu_;
-  mutable std::vector<std::unique_ptr<PairModel>> models_;
+  mutable PairStore store_;
 };
 
 // Drawbar inside a unit: no slack, no gear; locked stiffness + light damper
@@ -170,101 +223,236 @@ ConnectionForce drawbar_force(const ConnectionParams& p, double dx, double dv) {
 }
 
 // Gear-pair stroke after the slack (>= 0) and the side (+1 tension, −1 compression).
-double gear_stroke_of(double dx, double slack, double* side) {
+double gear_stroke_of(double dx, double half_slack, double* side) {
   *side = dx >= 0.0 ? 1.0 : -1.0;
-  return std::max(0.0, std::abs(dx) - 0.5 * slack);
+  return std::max(0.0, std::abs(dx) - half_slack);
 }
+
+// One connection of a bound set.
+struct Bound {
+  const PairModel* pair = nullptr;  // null: drawbar
+  double half_slack = 0.0;
+  double k_drawbar = 0.0, c_drawbar = 0.0;
+};
+
+// A set of bound connections evaluated by `Law` (a static force function).
+template <class Law>
+class BoundSet final : public ConnectionSet {
+ public:
+  BoundSet(const std::vector<ConnectionParams>& params, Law law) : law_(law) {
+    bound_.reserve(params.size());
+    for (const ConnectionParams& p : params) {
+      Bound b;
+      if (p.drawbar) {
+        b.k_drawbar = p.locked_stiffness_n_per_m;
+        b.c_drawbar = p.drawbar_damping_n_s_per_m;
+      } else {
+        b.pair = &pairs_.get(p);
+        b.half_slack = 0.5 * p.slack_m;
+      }
+      bound_.push_back(b);
+    }
+  }
+  void evaluate(const ConnectionMemory* mem, const double* u, const double* v, bool tangents,
+                double* force, double* stiffness, double* damping) const override {
+    const std::size_t nc = bound_.size();
+    for (std::size_t k = 0; k < nc; ++k) {
+      const Bound& b = bound_[k];
+      const double dx = u[k] - u[k + 1], dv = v[k] - v[k + 1];
+      if (!b.pair) {
+        force[k] = b.k_drawbar * dx + b.c_drawbar * dv;
+        if (tangents) {
+          stiffness[k] = b.k_drawbar;
+          damping[k] = b.c_drawbar;
+        }
+        continue;
+      }
+      if (tangents) {
+        const ConnectionForce f = law_.template eval<true>(*b.pair, b.half_slack, mem[k], dx, dv);
+        force[k] = f.force_n;
+        stiffness[k] = f.stiffness_n_per_m;
+        damping[k] = f.damping_n_s_per_m;
+      } else {
+        force[k] = law_.template eval<false>(*b.pair, b.half_slack, mem[k], dx, dv).force_n;
+      }
+    }
+  }
+  std::size_t size() const override { return bound_.size(); }
+
+ private:
+  PairStore pairs_;
+  std::vector<Bound> bound_;
+  Law law_;
+};
 
 // ------------------------------------------------------------ hysteresis
 
-class HysteresisModel final : public ConnectionModel {
- public:
-  ConnectionForce evaluate(const ConnectionParams& p, const ConnectionMemory& committed, double dx,
-                           double dv) const override {
-    if (p.drawbar) return drawbar_force(p, dx, dv);
-    const PairModel& m = cache_.get(p);
-    const double f = force(m, p.slack_m, committed, dx, dv);
-    // Tangents by one-sided differences along the current branch (loading when
-    // dx moves away from the committed dx), so the step never crosses the
-    // loading/unloading switch. Steps: 1e-7 m ≪ h5, 1e-6 m/s ≪ v_c.
-    const double dir = dx >= committed.dx_m ? 1.0 : -1.0;
-    constexpr double kDx = 1e-7, kDv = 1e-6;
-    const double k = (force(m, p.slack_m, committed, dx + dir * kDx, dv) - f) / (dir * kDx);
-    const double vdir = dv >= 0.0 ? 1.0 : -1.0;
-    const double c = (force(m, p.slack_m, committed, dx, dv + vdir * kDv) - f) / (vdir * kDv);
-    return {f, std::max(0.0, k), std::max(0.0, c)};
-  }
-  std::string name() const override { return "hysteresis"; }
-
- private:
-  // Fancher et al. (1980) transition toward the loading / unloading edge with the
-  // §2 friction, damping and stick terms, then the locking correction: the
-  // secant stiffness over the step is capped at K_lock (see docs/engine.md).
-  static double force(const PairModel& m, double slack, const ConnectionMemory& mem, double dx,
-                      double dv) {
+// Fancher et al. (1980) transition toward the loading / unloading edge with the
+// §2 friction, damping and stick terms, then the locking correction: the
+// secant stiffness over the step is capped at K_lock (see docs/engine.md).
+// With Tangents, also the exact derivatives dF/d(dx), dF/d(dv) of the branch
+// the state is on (the one a small step away from the committed state stays
+// on), clamped at >= 0 for the implicit solver.
+struct HysteresisLaw {
+  template <bool Tangents>
+  ConnectionForce eval(const PairModel& m, double half_slack, const ConnectionMemory& mem,
+                       double dx, double dv) const {
     double side, side_prev;
-    const double y = gear_stroke_of(dx, slack, &side);
-    if (y <= 0.0) return 0.0;  // inside the slack: no contact, exactly zero force
-    const double y_prev_raw = gear_stroke_of(mem.dx_m, slack, &side_prev);
+    const double y = gear_stroke_of(dx, half_slack, &side);
+    if (y <= 0.0) return {0.0, 0.0, 0.0};  // inside the slack: no contact, exactly zero force
+    const double y_prev_raw = gear_stroke_of(mem.dx_m, half_slack, &side_prev);
     // The committed state counts only on the same side and in contact; otherwise
     // the gear starts free (stroke 0, force 0).
     const bool same = side_prev == side && y_prev_raw > 0.0;
     const double yp = same ? y_prev_raw : 0.0;
     const double fp = same ? std::max(0.0, side * mem.force_n) : 0.0;
     const double speed = std::abs(dv);
-    const double stick =
-        speed < m.vc && m.vc > 0.0 ? (m.vc - speed) * (m.mu_s - m.mu_k) / m.vc : 0.0;
-    const double fl = m.load.at(y, nullptr);
-    double load_edge = fl + fl * stick;                                       // HM-1 stick
-    if (m.h3 > 0.0) load_edge += m.h3 * fl * std::exp(y - m.h4 * speed);      // steel friction
-    if (m.h1 > 0.0) load_edge += m.h1 * speed * (1.0 - std::exp(-m.h2 * y));  // elastomer
-    const double fu = m.unload.at(y, nullptr);
-    const double unload_edge = std::max(0.0, fu - fu * stick);  // friction opposes both ways
+    double stick = 0.0, dstick = 0.0;  // HM-1 stick and d(stick)/d(speed)
+    if (speed < m.vc && m.vc > 0.0) {
+      stick = (m.vc - speed) * (m.mu_s - m.mu_k) / m.vc;
+      dstick = -(m.mu_s - m.mu_k) / m.vc;
+    }
+    double sl, su;
+    const double fl = m.load.at(y, &sl);
+    double load_edge = fl + fl * stick;
+    double load_y = sl * (1.0 + stick), load_s = fl * dstick;  // d/dy, d/d(speed)
+    if (m.h3 > 0.0) {  // steel friction
+      const double e = m.h3 * std::exp(y - m.h4 * speed);
+      load_edge += e * fl;
+      if constexpr (Tangents) {
+        load_y += e * (sl + fl);
+        load_s -= m.h4 * e * fl;
+      }
+    }
+    if (m.h1 > 0.0) {  // elastomer
+      const double e = std::exp(-m.h2 * y);
+      load_edge += m.h1 * speed * (1.0 - e);
+      if constexpr (Tangents) {
+        load_y += m.h1 * speed * m.h2 * e;
+        load_s += m.h1 * (1.0 - e);
+      }
+    }
+    const double fu = m.unload.at(y, &su);
+    const double unload_raw = fu - fu * stick;  // friction opposes both ways
+    const double unload_edge = std::max(0.0, unload_raw);
+    const double unload_y = unload_raw > 0.0 ? su * (1.0 - stick) : 0.0;
+    const double unload_s = unload_raw > 0.0 ? -fu * dstick : 0.0;
     const bool loading = y >= yp;
     // Unloading never raises the force.
-    const double edge = loading ? load_edge : std::min(unload_edge, fp);
-    double f = edge + (fp - edge) * std::exp(-std::abs(y - yp) / m.h5);
+    double edge, edge_y, edge_s;
+    if (loading) {
+      edge = load_edge, edge_y = load_y, edge_s = load_s;
+    } else if (unload_edge < fp) {
+      edge = unload_edge, edge_y = unload_y, edge_s = unload_s;
+    } else {
+      edge = fp, edge_y = 0.0, edge_s = 0.0;
+    }
     const double dy = y - yp;
-    if (dy != 0.0 && (f - fp) / dy > m.k_lock) f = fp + m.k_lock * dy;  // locking correction
+    const double w = std::exp(-std::abs(dy) * m.inv_h5);
+    double f = edge + (fp - edge) * w;
+    double f_y = 0.0, f_s = 0.0;
+    if constexpr (Tangents) {
+      f_y = edge_y * (1.0 - w) - (fp - edge) * w * m.inv_h5 * (loading ? 1.0 : -1.0);
+      f_s = edge_s * (1.0 - w);
+    }
+    if (dy != 0.0 && (f - fp) / dy > m.k_lock) {  // locking correction
+      f = fp + m.k_lock * dy;
+      f_y = m.k_lock, f_s = 0.0;
+    }
     // The lagged force stays inside the band [unloading edge, loading edge]: where
     // the two edges meet (below the preloads, both are K_lock·y) a lag on either
     // side would make the loop run backwards and create energy.
-    f = loading ? std::max(f, unload_edge) : std::min(f, load_edge);
-    return side * std::max(0.0, f);
+    if (loading) {
+      if (unload_edge > f) f = unload_edge, f_y = unload_y, f_s = unload_s;
+    } else if (load_edge < f) {
+      f = load_edge, f_y = load_y, f_s = load_s;
+    }
+    if (f <= 0.0) return {0.0, 0.0, 0.0};
+    // F = side·f(y, |dv|), y = side·dx − slack/2: dF/d(dx) = f_y, dF/d(dv) = side·sign(dv)·f_s.
+    const double sv = dv >= 0.0 ? 1.0 : -1.0;
+    return {side * f, std::max(0.0, f_y), std::max(0.0, side * sv * f_s)};
+  }
+};
+
+class HysteresisModel final : public ConnectionModel {
+ public:
+  ConnectionForce evaluate(const ConnectionParams& p, const ConnectionMemory& committed, double dx,
+                           double dv) const override {
+    if (p.drawbar) return drawbar_force(p, dx, dv);
+    return HysteresisLaw{}.eval<true>(cache_.get(p), 0.5 * p.slack_m, committed, dx, dv);
+  }
+  std::string name() const override { return "hysteresis"; }
+  std::shared_ptr<const ConnectionSet> bind(std::vector<ConnectionParams> params) const override {
+    return std::make_shared<BoundSet<HysteresisLaw>>(params, HysteresisLaw{});
   }
 
+ private:
   PairCache cache_;
 };
 
 // ---------------------------------------------------------------- lookup
 
-class LookupModel final : public ConnectionModel {
- public:
-  explicit LookupModel(double v_eps) : v_eps_(v_eps) {}
-  ConnectionForce evaluate(const ConnectionParams& p, const ConnectionMemory&, double dx,
-                           double dv) const override {
-    if (p.drawbar) return drawbar_force(p, dx, dv);
-    const PairModel& m = cache_.get(p);
+struct LookupLaw {
+  double v_eps = 1e-3;
+  template <bool Tangents>
+  ConnectionForce eval(const PairModel& m, double half_slack, const ConnectionMemory&, double dx,
+                       double dv) const {
     double side;
-    const double y = gear_stroke_of(dx, p.slack_m, &side);
+    const double y = gear_stroke_of(dx, half_slack, &side);
     if (y <= 0.0) return {0.0, 0.0, 0.0};
     double sl, su;
     const double fl = m.load.at(y, &sl), fu = m.unload.at(y, &su);
     const double cm = 0.5 * (fl + fu), ca = 0.5 * (fl - fu);    // magnitudes
     const double kcm = 0.5 * (sl + su), kca = 0.5 * (sl - su);  // d/dy
-    if (std::abs(dv) >= v_eps_) {
+    if (std::abs(dv) >= v_eps) {
       const double s = dx * dv > 0.0 ? 1.0 : -1.0;  // sign(Δx·Δv): +1 loading
       return {side * (cm + ca * s), std::max(0.0, kcm + kca * s), 0.0};
     }
     // F = F_CM(Δx) + |F_CA(Δx)|·Δv/v_eps, F_CM odd in Δx.
-    return {side * cm + ca * dv / v_eps_, std::max(0.0, kcm + kca * side * dv / v_eps_),
-            ca / v_eps_};
+    return {side * cm + ca * dv / v_eps, std::max(0.0, kcm + kca * side * dv / v_eps),
+            ca / v_eps};
+  }
+};
+
+class LookupModel final : public ConnectionModel {
+ public:
+  explicit LookupModel(double v_eps) : v_eps_(v_eps) {}
+  ConnectionForce evaluate(const ConnectionParams& p, const ConnectionMemory& mem, double dx,
+                           double dv) const override {
+    if (p.drawbar) return drawbar_force(p, dx, dv);
+    return LookupLaw{v_eps_}.eval<true>(cache_.get(p), 0.5 * p.slack_m, mem, dx, dv);
   }
   std::string name() const override { return "lookup"; }
+  std::shared_ptr<const ConnectionSet> bind(std::vector<ConnectionParams> params) const override {
+    return std::make_shared<BoundSet<LookupLaw>>(params, LookupLaw{v_eps_});
+  }
 
  private:
   double v_eps_;
   PairCache cache_;
+};
+
+// Default binding: one virtual evaluate() per connection.
+class GenericSet final : public ConnectionSet {
+ public:
+  GenericSet(const ConnectionModel& model, std::vector<ConnectionParams> params)
+      : model_(model), params_(std::move(params)) {}
+  void evaluate(const ConnectionMemory* mem, const double* u, const double* v, bool tangents,
+                double* force, double* stiffness, double* damping) const override {
+    for (std::size_t k = 0; k < params_.size(); ++k) {
+      const ConnectionForce f = model_.evaluate(params_[k], mem[k], u[k] - u[k + 1], v[k] - v[k + 1]);
+      force[k] = f.force_n;
+      if (tangents) {
+        stiffness[k] = f.stiffness_n_per_m;
+        damping[k] = f.damping_n_s_per_m;
+      }
+    }
+  }
+  std::size_t size() const override { return params_.size(); }
+
+ private:
+  const ConnectionModel& model_;
+  std::vector<ConnectionParams> params_;
 };
 
 }  // namespace
@@ -301,6 +489,11 @@ const DraftGearType& DraftGearType::builtin(const std::string& id) {
   auto it = gears.find(id);
   if (it == gears.end()) throw std::out_of_range("unknown draft gear type " + id);
   return it->second;
+}
+
+std::shared_ptr<const ConnectionSet> ConnectionModel::bind(
+    std::vector<ConnectionParams> params) const {
+  return std::make_shared<GenericSet>(*this, std::move(params));
 }
 
 std::unique_ptr<ConnectionModel> make_hysteresis_model() {

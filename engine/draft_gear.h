@@ -54,6 +54,22 @@ struct ConnectionForce {
   double damping_n_s_per_m = 0.0; // tangent dF/d(dv) (>= 0)
 };
 
+// A connection model bound to the connections of one train: everything that
+// depends only on the parameters (series pair curves, averaged §2 constants)
+// is resolved once, and a whole sweep over the train is one call. This is the
+// simulator's hot loop. Immutable: simulator copies share one set.
+class ConnectionSet {
+ public:
+  virtual ~ConnectionSet() = default;
+  // Connection k joins vehicles k and k+1: dx = u[k] − u[k+1], dv = v[k] − v[k+1],
+  // evaluated with memory[k]. Writes force[k]; stiffness[k] and damping[k] only
+  // when `tangents` (the Newton iteration needs them, the predictor does not).
+  virtual void evaluate(const ConnectionMemory* memory, const double* u, const double* v,
+                        bool tangents, double* force, double* stiffness,
+                        double* damping) const = 0;
+  virtual std::size_t size() const = 0;
+};
+
 // One formulation of the connection force. Pure: evaluate() may be called many
 // times per step at trial states; the simulator commits memory = {force, dx}
 // once the step is accepted.
@@ -63,6 +79,10 @@ class ConnectionModel {
   virtual ConnectionForce evaluate(const ConnectionParams& p, const ConnectionMemory& committed,
                                    double dx_m, double dv_ms) const = 0;
   virtual std::string name() const = 0;
+  // The model bound to a train's connections. The default calls evaluate() per
+  // connection (this model must outlive the set); the built-in models override
+  // it with a precomputed set. Throws std::invalid_argument on bad parameters.
+  virtual std::shared_ptr<const ConnectionSet> bind(std::vector<ConnectionParams> params) const;
 };
 
 // "hysteresis": the Fancher transition with locking correction, steel

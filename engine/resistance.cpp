@@ -42,4 +42,44 @@ double curve_resistance_n(const ResistanceLaw& law, double mass_kg, double radiu
   throw std::invalid_argument("resistance: unknown curve law \"" + law.curve_law + "\"");
 }
 
+VehicleResistance::VehicleResistance(const ResistanceLaw& law, double mass_kg)
+    : a_(law.a), b_(law.b), c_(law.c) {
+  if (law.law == "tbt1407" || law.law == "fitted" || law.law == "davis")
+    weight_ = mass_kg * kGravity * 1e-3;  // N/kN of weight
+  else if (law.law == "handbook_n_per_t")
+    weight_ = mass_kg * 1e-3;  // N/t
+  else
+    throw std::invalid_argument("resistance: unknown running law \"" + law.law + "\"");
+  if (law.curve_law == "cn600") {
+    curve_ = Curve::PerRadius;
+    curve_k_ = specific_to_force_n(600.0, mass_kg);
+  } else if (law.curve_law == "bench6116") {
+    curve_ = Curve::PerRadius;
+    curve_k_ = 6116.0 * mass_kg * 1e-3;
+  } else if (law.curve_law == "roeckl") {
+    curve_ = Curve::Roeckl;
+    curve_k_ = mass_kg * 1e-3;
+  } else if (law.curve_law == "none") {
+    curve_ = Curve::None;
+  } else {
+    throw std::invalid_argument("resistance: unknown curve law \"" + law.curve_law + "\"");
+  }
+}
+
+double VehicleResistance::curve_n(double r) const {
+  if (!(r > 0.0)) return 0.0;
+  switch (curve_) {
+    case Curve::PerRadius:
+      return curve_k_ / r;
+    case Curve::Roeckl: {
+      if (!(r > 30.0)) return 0.0;
+      const double n_per_t = r > kRoecklLargeRadiusM ? 6500.0 / (r - 55.0) : 5000.0 / (r - 30.0);
+      return n_per_t * curve_k_;
+    }
+    case Curve::None:
+      break;
+  }
+  return 0.0;
+}
+
 }  // namespace ltd::engine

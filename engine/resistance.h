@@ -13,4 +13,24 @@ double grade_force_n(double mass_kg, double grade_permille);
 // Curve resistance magnitude (N) for radius R (m); 0 for R <= 0 (straight).
 double curve_resistance_n(const ResistanceLaw& law, double mass_kg, double radius_m);
 
+// One vehicle's running and curve resistance with the law resolved once (the
+// simulator's per-step path: no string compares). Same formulas as above.
+class VehicleResistance {
+ public:
+  VehicleResistance() = default;
+  // Throws std::invalid_argument for an unknown law (like the functions above).
+  VehicleResistance(const ResistanceLaw& law, double mass_kg);
+  double running_n(double speed_ms) const {
+    const double v = speed_ms < 0.0 ? -speed_ms * 3.6 : speed_ms * 3.6;
+    return (a_ + b_ * v + c_ * v * v) * weight_;
+  }
+  double curve_n(double radius_m) const;
+
+ private:
+  enum class Curve : unsigned char { None, PerRadius, Roeckl };
+  double a_ = 0.0, b_ = 0.0, c_ = 0.0, weight_ = 0.0;  // w0 per unit, units per N
+  Curve curve_ = Curve::None;
+  double curve_k_ = 0.0;  // PerRadius: F = k / R (N m); Roeckl: mass in t
+};
+
 }  // namespace ltd::engine

@@ -76,8 +76,9 @@ struct Simulator::Impl final : ChainSystem {
   SimOptions options;
   std::shared_ptr<const LineProfile> line;
   std::shared_ptr<const ConnectionModel> model;
-  std::vector<ConnectionParams> params;
+  std::shared_ptr<const ConnectionSet> connections;  // model bound to this train
   std::vector<const VehicleType*> type;
+  std::vector<VehicleResistance> resistance;  // per vehicle, law resolved
   std::vector<int> group;            // locomotive group, -1 otherwise
   std::vector<double> pos0_m;        // initial line position of each centre
   std::vector<double> group_delay_s; // per group, 0 for the master
@@ -106,16 +107,9 @@ struct Simulator::Impl final : ChainSystem {
 
   double time() const { return static_cast<double>(steps) * dt; }
 
-  void evaluate_connections(const double* u, const double* v, bool /*tangents*/) override {
-    const std::size_t nc = conn_force_n.size();
-    const ConnectionModel& mdl = *model;
-    for (std::size_t k = 0; k < nc; ++k) {
-      const ConnectionForce f =
-          mdl.evaluate(params[k], memory[k], u[k] - u[k + 1], v[k] - v[k + 1]);
-      conn_force_n[k] = f.force_n;
-      conn_stiffness[k] = f.stiffness_n_per_m;
-      conn_damping[k] = f.damping_n_s_per_m;
-    }
+  void evaluate_connections(const double* u, const double* v, bool tangents) override {
+    connections->evaluate(memory.data(), u, v, tangents, conn_force_n.data(),
+                          conn_stiffness.data(), conn_damping.data());
   }
 
   void deliver(std::size_t g, double traction, double electric) {
@@ -166,8 +160,8 @@ struct Simulator::Impl final : ChainSystem {
       const double speed = std::abs(v_ms[i]);
       const double fg = grade_force_n(m, line->grade_permille(pos, &grade_hint[i]));
       const double radius = line->curve_radius_m(pos, &curve_hint[i]);
-      double res = running_resistance_n(vt.resistance, m, speed) * setup.resistance_scale;
-      if (radius > 0.0) res += curve_resistance_n(vt.resistance, m, radius);
+      double res = resistance[i].running_n(speed) * setup.resistance_scale;
+      if (radius > 0.0) res += resistance[i].curve_n(radius);
       f_res[i] = res;
       const double p = have_cyl ? cyl[i] : 0.0;
       f_air[i] = p > 0.0 ? shoe_brake_force_n(vt.brake, p, speed) * setup.brake_efficiency_scale
@@ -295,6 +289,7 @@ Simulator::Simulator(const TrainSetup& setup, const LineProfile& line, const Sim
     if (cv.type == nullptr) throw std::invalid_argument("simulator: vehicle without a type");
     if (!(cv.mass_kg > 0.0)) throw std::invalid_argument("simulator: vehicle mass must be > 0");
     s.type[i] = cv.type;
+    s.resistance.emplace_back(cv.type->resistance, cv.mass_kg);
     s.group[i] = cv.type->kind == VehicleKind::Locomotive ? cv.loco_group : -1;
     if (s.group[i] >= 0) groups = std::max(groups, s.group[i] + 1);
     s.mass_kg[i] = cv.mass_kg;
@@ -313,15 +308,16 @@ Simulator::Simulator(const TrainSetup& setup, const LineProfile& line, const Sim
     s.model = std::shared_ptr<const ConnectionModel>(make_connection_model(setup.connection_model));
   }
   const bool lenient = static_cast<bool>(setup.custom_connection_model);
-  s.params.resize(n - 1);
+  std::vector<ConnectionParams> params(n - 1);
   for (std::size_t k = 0; k + 1 < n; ++k) {
-    ConnectionParams& p = s.params[k];
+    ConnectionParams& p = params[k];
     p.drawbar = veh[k].drawbar_to_next;
     p.slack_m = p.drawbar ? 0.0 : setup.coupler_slack_m;
     p.locked_stiffness_n_per_m = setup.locked_stiffness_n_per_m;
     p.front_gear = gear_of(veh[k], setup, lenient);
     p.rear_gear = gear_of(veh[k + 1], setup, lenient);
   }
+  s.connections = s.model->bind(std::move(params));
   s.memory.assign(n - 1, ConnectionMemory{});
 
   // LOCOTROL: radio delay per group (0 for the master).

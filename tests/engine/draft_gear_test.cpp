@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <vector>
 
@@ -286,6 +287,63 @@ TEST(DraftGear, FrictionTermsRaiseTheLoadingForce) {
   const DraftGearType plain = without_extras(g);
   EXPECT_GT(with(g, 1e-4), with(plain, 1e-4) * 1.03);          // ≈ +5 % at rest
   EXPECT_NEAR(with(g, 1.0), with(plain, 1.0), 1e-6 * 2.27e6);  // e^{-20} at 1 m/s
+}
+
+// The Newton iteration uses the models' analytic tangents. Check them against
+// one-sided finite differences along the branch the state is on (a step away
+// from the committed state), at states reached by driving the gear through
+// random loading/unloading paths. Points where two FD step sizes disagree by
+// > 1 % have a kink (curve breakpoint, locking or band clamp) inside the step
+// and are skipped; at least 70 % of the points must be checked. Tolerance:
+// 0.5 % of the FD value + 1e3 N/m (FD truncation with 1e-8 m on curves of
+// 1e7–1e8 N/m).
+TEST(DraftGear, AnalyticTangentsMatchFiniteDifferences) {
+  for (const char* id : {"MT-2", "MT-3", "HM-1", "QKX100"}) {
+    const DraftGearType& g = DraftGearType::builtin(id);
+    for (auto& model : {make_hysteresis_model(), make_lookup_model()}) {
+      ConnectionParams p = params(g, g);
+      ConnectionMemory mem;
+      std::uint64_t seed = 12345;
+      auto rnd = [&] {
+        seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+        return static_cast<double>(seed >> 11) * 0x1.0p-53;
+      };
+      int checked = 0, total = 0;
+      double dx = 0.0;
+      for (int i = 0; i < 400; ++i) {
+        const double step = (rnd() - 0.45) * 2e-3;
+        const double dv = (rnd() - 0.5) * 0.2;
+        dx = std::clamp(dx + step, -0.09, 0.09);
+        const ConnectionForce f = model->evaluate(p, mem, dx, dv);
+        if (std::abs(dx) > 0.5 * kSlack + 1e-6) {
+          ++total;
+          const double dir = dx >= mem.dx_m ? 1.0 : -1.0;
+          auto fd = [&](double h) {
+            return (model->evaluate(p, mem, dx + dir * h, dv).force_n - f.force_n) / (dir * h);
+          };
+          const double k1 = std::max(0.0, fd(1e-8)), k2 = std::max(0.0, fd(2e-8));
+          if (std::abs(k1 - k2) <= 0.01 * std::max(std::abs(k1), 1e5)) {
+            ++checked;
+            EXPECT_NEAR(f.stiffness_n_per_m, k1, 0.005 * k1 + 1e3)
+                << model->name() << " " << id << " dx " << dx << " dv " << dv;
+          }
+          if (std::abs(dv) > 1e-3 && model->name() == "hysteresis") {
+            const double sv = dv >= 0.0 ? 1.0 : -1.0;
+            const double c = (model->evaluate(p, mem, dx, dv + sv * 1e-7).force_n - f.force_n) /
+                             (sv * 1e-7);
+            const double c2 = (model->evaluate(p, mem, dx, dv + sv * 2e-7).force_n - f.force_n) /
+                              (sv * 2e-7);
+            if (std::abs(c - c2) <= 0.01 * std::max(std::abs(c), 1e3))
+              EXPECT_NEAR(f.damping_n_s_per_m, std::max(0.0, c), 0.005 * std::abs(c) + 10.0)
+                  << id << " dx " << dx << " dv " << dv;
+          }
+        }
+        mem = {f.force_n, dx};
+      }
+      EXPECT_GT(total, 100) << id;
+      EXPECT_GE(checked, 0.7 * total) << model->name() << " " << id;
+    }
+  }
 }
 
 }  // namespace
