@@ -4,17 +4,18 @@ include(GoogleTest)
 # One test executable per stage; files are picked up by glob so each area's
 # tests live in their own folder.
 function(ltd_test_suite name dir)
+  cmake_parse_arguments(PARSE_ARGV 2 S "" "" "PROPERTIES")
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
   if(NOT srcs)
     return()
   endif()
   add_executable(${name} ${srcs})
-  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main GTest::gmock Threads::Threads)
+  target_link_libraries(${name} PRIVATE ${S_UNPARSED_ARGUMENTS} GTest::gtest_main GTest::gmock Threads::Threads)
   target_compile_definitions(${name} PRIVATE
     LTD_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     LTDSCORE_BIN="$<TARGET_FILE:ltdscore>")
   add_dependencies(${name} ltdscore)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ${S_PROPERTIES})
 endfunction()
 
 ltd_test_suite(ltd_engine_tests engine ltd_engine)
@@ -23,6 +24,29 @@ ltd_test_suite(ltd_service_tests service ltd_ingest ltd_store ltd_engine)
 ltd_test_suite(ltd_analysis_tests analysis ltd_analysis ltd_engine ltd_ingest ltd_store)
 ltd_test_suite(ltd_http_tests http ltd_http ltd_store PkgConfig::HTTPLIB)
 ltd_test_suite(ltd_optimize_tests optimize ltd_optimize ltd_analysis ltd_engine)
+
+# End-to-end: ONE really-scored store per ctest run (fixture e2e_store, built
+# by the binary's generate / line import / ingest / score; reused while the
+# binary is unchanged), shared by the API tests over HTTP and the browser test.
+# Each test works on its own copy of it (tests/e2e/README.md).
+set(LTD_E2E_DIR ${CMAKE_BINARY_DIR}/e2e)
+add_test(NAME e2e_store_setup
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/make_store.sh $<TARGET_FILE:ltdscore>
+                 ${CMAKE_SOURCE_DIR} ${LTD_E2E_DIR})
+set_tests_properties(e2e_store_setup PROPERTIES FIXTURES_SETUP e2e_store TIMEOUT 1200)
+ltd_test_suite(ltd_e2e_tests e2e ltd_http ltd_ingest ltd_store ltd_engine PkgConfig::HTTPLIB
+               PROPERTIES FIXTURES_REQUIRED e2e_store)
+if(TARGET ltd_e2e_tests)
+  target_compile_definitions(ltd_e2e_tests PRIVATE LTD_E2E_DIR_DEFAULT="${LTD_E2E_DIR}")
+endif()
+
+# Dashboard in headless Chromium against `ltdscore serve` on (a copy of) the
+# e2e store. Exit 77 = skipped: no node, chromium or web_static/node_modules.
+add_test(NAME browser_dashboard
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh $<TARGET_FILE:ltdscore>
+                 ${LTD_E2E_DIR}/store.db ${CMAKE_BINARY_DIR}/browser-out)
+set_tests_properties(browser_dashboard PROPERTIES FIXTURES_REQUIRED e2e_store
+                     SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT LTD_DB_COPY=1)
 
 if(LTD_FUZZ)
   file(GLOB fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cpp)

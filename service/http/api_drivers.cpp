@@ -3,10 +3,12 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "service/http/api_util.h"
 #include "service/http/context.h"
+#include "service/store/recommendations.h"
 
 namespace ltd::http {
 namespace {
@@ -106,8 +108,100 @@ std::string fmt(double v, int decimals = 0) {
   std::ostringstream ss;
   ss.setf(std::ios::fixed);
   ss.precision(decimals);
-  ss << v;
+  // Rounded as the JSON numbers are (num), so a sentence quotes what the key
+  // points show.
+  ss << std::round(v * 100.0) / 100.0;
   return ss.str();
+}
+
+// The train class the driver drove most on the scene (ties: the smallest
+// name); "" when he has no result there.
+std::string driver_train_class(store::Connection& db, const std::string& scene_id,
+                               const std::string& driver_id) {
+  auto st = db.prepare(
+      "SELECT train_class FROM current_scene_results WHERE scene_id = ?1 AND driver_id = ?2 "
+      "GROUP BY train_class ORDER BY COUNT(*) DESC, train_class LIMIT 1");
+  st.bind(1, scene_id).bind(2, driver_id);
+  return st.step() && !st.is_null(0) ? st.text(0) : std::string();
+}
+
+// Recommended key points (median over the optimised cycles, as the driver's
+// are medians over his cycles): v_B, v_C, reduction, N_BC1 (= N_BC), N_C1C2
+// (= N_C'C''). The optimiser has no N_C''D or release-to-next variable.
+std::map<std::string, double> recommended_key_points(const store::RecommendationRun& run) {
+  std::vector<double> vb, vc, red, nbc, ncc;
+  for (const auto& c : run.cycles) {
+    vb.push_back(c.v_b_kmh);
+    vc.push_back(c.v_c_kmh);
+    red.push_back(c.reduction_kpa);
+    nbc.push_back(c.n_bc);
+    ncc.push_back(c.n_cc);
+  }
+  if (run.cycles.empty()) return {};
+  return {{"v_B", median(vb)},
+          {"v_C", median(vc)},
+          {"reduction", median(red)},
+          {"N_BC1", median(nbc)},
+          {"N_C1C2", median(ncc)}};
+}
+
+json recommendation_json(const store::RecommendationRun& run) {
+  json cycles = json::array();
+  for (const auto& c : run.cycles)
+    cycles.push_back({{"cycle", c.cycle + 1},
+                      {"v_b_kmh", num(c.v_b_kmh)},
+                      {"v_c_kmh", num(c.v_c_kmh)},
+                      {"n_bc", num(c.n_bc)},
+                      {"n_cc", num(c.n_cc)},
+                      {"reduction_kpa", num(c.reduction_kpa)},
+                      {"max_tensile_kn", num(c.max_tensile_kn)},
+                      {"max_compressive_kn", num(c.max_compressive_kn)},
+                      {"t_run_s", num(c.t_run_s)},
+                      {"feasible", c.feasible}});
+  return {{"run_id", run.id},          {"train_class", run.train_class},
+          {"created_at", run.created_at}, {"engine_version", run.engine_version},
+          {"feasible", run.feasible},  {"cycles", cycles}};
+}
+
+// "On S, the optimised manipulation for 21000t trains: brake at 67 km/h instead
+// of 70 km/h, release at 40 km/h instead of 31 km/h; hold electric braking
+// near 40 % during the application and near 55 % around the release instead
+// of 90 %." A value is quoted "instead of" the driver's median when it differs
+// by at least 2 km/h, 10 kPa or 5 % of EB level.
+std::string recommendation_advice(const std::string& scene_id, const std::string& train_class,
+                                  const std::map<std::string, double>& rec,
+                                  std::map<std::string, double>& my) {
+  bool differs = false;
+  auto instead = [&](const char* name, double scale, double threshold, const char* unit) {
+    const double d = my[name];
+    if (!std::isfinite(d)) return std::string();
+    if (std::abs(rec.at(name) - d) < threshold) return std::string();
+    differs = true;
+    return " instead of " + fmt(scale * d) + unit;
+  };
+  std::vector<std::string> speed, eb;
+  if (rec.count("v_B"))
+    speed.push_back("brake at " + fmt(rec.at("v_B")) + " km/h" + instead("v_B", 1, 2, " km/h"));
+  if (rec.count("v_C"))
+    speed.push_back("release at " + fmt(rec.at("v_C")) + " km/h" + instead("v_C", 1, 2, " km/h"));
+  if (rec.count("reduction"))
+    speed.push_back("reduce the pipe by " + fmt(rec.at("reduction")) + " kPa" +
+                    instead("reduction", 1, 10, " kPa"));
+  if (rec.count("N_BC1"))
+    eb.push_back("near " + fmt(100 * rec.at("N_BC1")) + " % during the application" +
+                 instead("N_BC1", 100, 0.05, " %"));
+  if (rec.count("N_C1C2"))
+    eb.push_back("near " + fmt(100 * rec.at("N_C1C2")) + " % around the release" +
+                 instead("N_C1C2", 100, 0.05, " %"));
+  std::string s;
+  for (std::size_t i = 0; i < speed.size(); ++i) s += (i ? ", " : "") + speed[i];
+  if (!eb.empty()) {
+    s += (s.empty() ? "" : "; ") + std::string("hold electric braking ") + eb[0];
+    if (eb.size() > 1) s += " and " + eb[1];
+  }
+  return "On " + scene_id + (differs ? ", the optimised manipulation for "
+                                     : ", you drive close to the optimised manipulation for ") +
+         train_class + " trains: " + s + ".";
 }
 
 json feedback(store::Connection& db, const std::string& driver_id, const std::string& profile) {
@@ -187,6 +281,12 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
       }
       for (auto& [n, v] : raw) best_kp[n] = median(v);
     }
+    // The optimiser's recommendation for the driver's train class here.
+    const std::string train_class = driver_train_class(db, scene_id, driver_id);
+    std::optional<store::RecommendationRun> rec_run;
+    if (!train_class.empty()) rec_run = store::current_recommendation(db, scene_id, train_class);
+    std::map<std::string, double> rec;
+    if (rec_run) rec = recommended_key_points(*rec_run);
     json kps = json::array();
     std::map<std::string, double> my;
     for (const auto& d : kKeyPoints) {
@@ -201,7 +301,7 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
                      {"unit", d.unit},
                      {"driver", num(my[d.name])},
                      {"cohort_best", b == best_kp.end() ? json(nullptr) : num(b->second)},
-                     {"recommended", nullptr}});
+                     {"recommended", rec.count(d.name) ? num(rec[d.name]) : json(nullptr)}});
     }
     // Indicators: the driver's median against the best trip's values.
     json ind = json::object();
@@ -230,8 +330,11 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
     }
     scenes.push_back({{"scene_id", scene_id},
                       {"trips", list.size()},
+                      {"train_class", train_class.empty() ? json(nullptr) : json(train_class)},
                       {"key_points", kps},
-                      {"indicators", ind}});
+                      {"indicators", ind},
+                      {"recommendation", rec_run ? recommendation_json(*rec_run) : json(nullptr)}});
+    if (!rec.empty()) advice.push_back(recommendation_advice(scene_id, train_class, rec, my));
 
     // Advice from the numbers (docs/api.md "Feedback advice").
     auto has = [&](const char* n) { return std::isfinite(my[n]) && best_kp.count(n); };

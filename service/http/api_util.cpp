@@ -44,10 +44,11 @@ std::string profile_param(const ApiRequest& r, store::Connection& db) {
 std::string projection_generation(store::Connection& db) {
   auto st = db.prepare(
       "SELECT (SELECT IFNULL(MAX(id), 0) FROM analysis_runs WHERE status = 'complete'), "
-      "(SELECT IFNULL(MAX(id), 0) FROM score_refreshes), (SELECT IFNULL(MAX(id), 0) FROM trips)");
+      "(SELECT IFNULL(MAX(id), 0) FROM score_refreshes), (SELECT IFNULL(MAX(id), 0) FROM trips), "
+      "(SELECT IFNULL(MAX(id), 0) FROM recommendation_runs)");
   st.step();
   return std::to_string(st.int64(0)) + "/" + std::to_string(st.int64(1)) + "/" +
-         std::to_string(st.int64(2));
+         std::to_string(st.int64(2)) + "/" + std::to_string(st.int64(3));
 }
 
 ApiResponse ResponseCache::get_or_compute(const std::string& generation, const std::string& key,

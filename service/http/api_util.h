@@ -38,7 +38,8 @@ class ReadSnapshot {
 std::string profile_param(const ApiRequest& r, store::Connection& db);
 
 // Generation of the projections: changes whenever a run completes or a cohort
-// refresh or an ingest commits. Cheap (three indexed MAX queries).
+// refresh, an ingest or an optimiser recommendation commits. Cheap (four
+// indexed MAX queries).
 std::string projection_generation(store::Connection& db);
 
 // Thread-safe memo of response bodies keyed by string, cleared whenever the

@@ -8,6 +8,8 @@
 # tests/browser/dashboard_test.mjs, stops the server.
 # Exit: 0 pass, 1 test failed, 2 setup error, 77 skipped (no chromium / node /
 # playwright-core: ctest SKIP_RETURN_CODE 77).
+# LTD_DB_COPY=1 serves a snapshot of DB (sqlite3 VACUUM INTO a temp dir), so a
+# store shared with other tests (the ctest e2e fixture) is never written.
 set -uo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$HERE/../.." && pwd)"
@@ -27,6 +29,10 @@ command -v node >/dev/null || skip "node not installed"
 mkdir -p "$OUT"
 
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/ltd-browser.XXXXXX")"
+if [ "${LTD_DB_COPY:-0}" = 1 ]; then
+  sqlite3 "$DB" "VACUUM INTO '$WORK/store.db'" || die "cannot snapshot $DB"
+  DB="$WORK/store.db"
+fi
 CFG="$WORK/serve.json"
 printf '{"anonymous_role": "analyst"}\n' > "$CFG"
 LOG="$OUT/server.log"
