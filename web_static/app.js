@@ -399,7 +399,10 @@ async function pageDriver(id, mount) {
   const sceneBlocks = (fb.scenes || []).map((sc, si) => {
     const kps = sc.key_points || [];
     const groups = new Map();
+    const known = (k) => isNum(k.driver) || isNum(k.cohort_best) || isNum(k.recommended);
+    // One chart per unit that has a value to show (the table lists every key point).
     for (const k of kps) { if (!groups.has(k.unit)) groups.set(k.unit, []); groups.get(k.unit).push(k); }
+    for (const [unit, list] of groups) if (!list.some(known)) groups.delete(unit);
     const boxes = [...groups.entries()].map(([unit, list]) => ({ unit, list, el: chartBox(`${t('keypoints_title', { scene: sc.scene_id })} (${unitName(unit)})`, 'small') }));
     const ind = sc.indicators || {};
     const block = section(t('keypoints_title', { scene: sc.scene_id }),

@@ -337,6 +337,7 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
     if (!rec.empty()) advice.push_back(recommendation_advice(scene_id, train_class, rec, my));
 
     // Advice from the numbers (docs/api.md "Feedback advice").
+    const std::size_t advice_before = advice.size();
     auto has = [&](const char* n) { return std::isfinite(my[n]) && best_kp.count(n); };
     if (has("v_C") && best_kp["v_C"] - my["v_C"] >= 3.0)
       advice.push_back("On " + scene_id + ", release at about " + fmt(best_kp["v_C"]) +
@@ -358,6 +359,18 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
                        "application (best trips: " + fmt(best_kp["release_to_next"]) +
                        " s, yours: " + fmt(my["release_to_next"]) +
                        " s) so the auxiliary reservoirs are recharged.");
+    // Nothing to correct: say so, with the numbers it rests on.
+    if (advice.size() == advice_before && std::isfinite(my["v_C"])) {
+      std::string a = "On " + scene_id +
+                      ", your key points are on a par with the best trips of the cohort: "
+                      "median release speed " + fmt(my["v_C"]) + " km/h";
+      if (best_kp.count("v_C")) a += " (best trip " + fmt(best_kp["v_C"]) + " km/h)";
+      if (std::isfinite(my["N_C1C2"])) {
+        a += ", electric braking around the release " + fmt(100 * my["N_C1C2"]) + " %";
+        if (best_kp.count("N_C1C2")) a += " (best trip " + fmt(100 * best_kp["N_C1C2"]) + " %)";
+      }
+      advice.push_back(a + ". Keep it.");
+    }
   }
   out["scenes"] = scenes;
 

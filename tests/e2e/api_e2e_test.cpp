@@ -213,8 +213,22 @@ TEST_F(ApiE2E, FeedbackHasTrendKeyPointsAndAdvice) {
   }
   EXPECT_TRUE(has_vc) << j["scenes"][0].dump();
   EXPECT_TRUE(j["scenes"][0]["recommendation"].is_null());
-  EXPECT_TRUE(j["advice"].is_array());
+  ASSERT_TRUE(j["advice"].is_array());
   for (const auto& a : j["advice"]) EXPECT_TRUE(a.is_string());
+  // Every scene where the driver has a release speed gets a sentence with numbers.
+  for (const auto& sc : j["scenes"]) {
+    bool known = false;
+    for (const auto& kp : sc["key_points"])
+      if (kp["name"] == "v_C") known = kp["driver"].is_number();
+    if (!known) continue;
+    bool said = false;
+    for (const auto& a : j["advice"]) {
+      const std::string s = a;
+      said |= s.find(sc["scene_id"].get<std::string>()) != std::string::npos &&
+              s.find("km/h") != std::string::npos;
+    }
+    EXPECT_TRUE(said) << sc["scene_id"] << " in " << j["advice"].dump();
+  }
 }
 
 // The optimiser's recommendation for (scene, train class), written through the
