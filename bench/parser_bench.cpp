@@ -1,6 +1,9 @@
 // Parser throughput: generates a synthetic LKJ export in memory (header rows + N
 // records, 19 columns, realistic values) and times parse_lkj on it.
-// Usage: parser_bench [rows=1000000] [repeats=3] [utf8|gbk]
+// Usage: parser_bench [rows=1000000] [repeats=3] [utf8|gbk] [collect|stream]
+//   collect: parse_lkj (every row into a RecordRow vector, as the analysis reads it);
+//   stream:  parse_lkj_stream into a sink that only touches each row (the ingest path
+//            without the store).
 #include <iconv.h>
 
 #include <chrono>
@@ -41,12 +44,26 @@ std::string make_export(long rows) {
   return s;
 }
 
+// Counts rows and folds a few fields so the work is not optimised away.
+struct CountSink final : ltd::ingest::RowSink {
+  std::size_t rows = 0;
+  double sum = 0;
+  void begin(const ltd::ingest::ParsedFile&) override {}
+  void row(const ltd::ingest::RowView& r) override {
+    ++rows;
+    sum += static_cast<double>(r.time_ms) + r.speed_kmh.value_or(0) +
+           static_cast<double>(r.event_name.size());
+  }
+  void end(const ltd::ingest::ParsedFile&) override {}
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const long rows = argc > 1 ? std::atol(argv[1]) : 1'000'000;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 3;
   const bool gbk = argc > 3 && std::string(argv[3]) == "gbk";
+  const bool stream = argc > 4 && std::string(argv[4]) == "stream";
   std::string data = make_export(rows);
   if (gbk) {  // convert with glibc iconv, as a GBK export would arrive
     iconv_t cd = iconv_open("GB18030", "UTF-8");
@@ -59,19 +76,21 @@ int main(int argc, char** argv) {
     conv.resize(conv.size() - dst_left);
     data.swap(conv);
   }
-  std::printf("input: %ld rows, %.1f MB (%s)\n", rows, data.size() / 1e6,
-              gbk ? "gb18030" : "utf-8");
+  std::printf("input: %ld rows, %.1f MB (%s, %s)\n", rows, data.size() / 1e6,
+              gbk ? "gb18030" : "utf-8", stream ? "stream" : "collect");
   double best = 1e30;
   std::size_t parsed = 0;
   for (int r = 0; r < repeats; ++r) {
     // CPU time of this process: the machine is shared, wall time includes waiting.
     const auto t0 = std::chrono::steady_clock::now();
     const std::clock_t c0 = std::clock();
-    const ltd::ingest::ParsedFile f = ltd::ingest::parse_lkj(data);
+    CountSink sink;
+    const ltd::ingest::ParsedFile f =
+        stream ? ltd::ingest::parse_lkj_stream(data, {}, sink) : ltd::ingest::parse_lkj(data);
     const double s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    parsed = f.rows.size();
+    parsed = stream ? sink.rows : f.rows.size();
     if (s < best) best = s;
     std::printf("run %d: cpu %.3f s (wall %.3f s)  %.2f M rows/s  %.0f MB/s (cpu)\n", r + 1, s,
                 wall, parsed / s / 1e6, data.size() / s / 1e6);

@@ -43,7 +43,7 @@ void CsvReader::too_long(std::int64_t line) const {
                    "line too long (over " + std::to_string(kMaxRecordBytes) + " bytes)");
 }
 
-bool CsvReader::next(std::vector<std::string_view>* fields, std::int64_t* line) {
+bool CsvReader::next(std::vector<std::string_view>* fields, std::int64_t* line, bool* stable) {
   const std::size_t size = text_.size();
   if (pos_ >= size) return false;
   const char* base = text_.data();
@@ -57,6 +57,7 @@ bool CsvReader::next(std::vector<std::string_view>* fields, std::int64_t* line) 
   const std::size_t scanned = found_end ? eol - start : window;
   if (std::memchr(base + start, '"', scanned) != nullptr) {
     *line = line_;
+    *stable = false;
     read_quoted_record(fields, start);
     return true;
   }
@@ -66,6 +67,7 @@ bool CsvReader::next(std::vector<std::string_view>* fields, std::int64_t* line) 
   if (end - start > kMaxRecordBytes) too_long(line_);
 
   *line = line_++;
+  *stable = true;
   pos_ = nl ? eol + 1 : size;
   fields->clear();
   const char* p = base + start;

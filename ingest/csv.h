@@ -28,7 +28,13 @@ class CsvReader {
   // Next record into *fields (trimmed unless quoted; valid until the next call) and the
   // line it starts on into *line. False at the end of the text. Throws ParseError on an
   // unterminated quote, junk after a closing quote or a record over kMaxRecordBytes.
-  bool next(std::vector<std::string_view>* fields, std::int64_t* line);
+  bool next(std::vector<std::string_view>* fields, std::int64_t* line) {
+    bool stable;
+    return next(fields, line, &stable);
+  }
+  // As above; *stable tells whether the fields point into `text` (valid as long as it
+  // is) rather than into the reader's scratch buffer (valid until the next call).
+  bool next(std::vector<std::string_view>* fields, std::int64_t* line, bool* stable);
 
  private:
   void read_quoted_record(std::vector<std::string_view>* fields, std::size_t start);

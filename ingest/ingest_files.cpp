@@ -1,12 +1,22 @@
 #include "ingest/ingest_files.h"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <memory>
+#include <span>
 
+#include "ingest/columns.h"
 #include "service/store/sha256.h"
 
 namespace ltd::ingest {
@@ -69,7 +79,8 @@ std::string pairs_json(const std::vector<std::pair<std::string, std::string>>& p
 }
 
 // {"column": "raw text", ...}; first occurrence wins for a repeated name.
-void extra_json(std::string& out, const std::vector<std::pair<std::string, std::string>>& extra) {
+void extra_json(std::string& out,
+                std::span<const std::pair<std::string_view, std::string_view>> extra) {
   out.clear();
   out.push_back('{');
   for (std::size_t i = 0; i < extra.size(); ++i) {
@@ -108,11 +119,6 @@ const char* mode_text(HandleMode m) {
 
 bool is_constraint(const store::SqliteError& e) { return (e.code & 0xff) == SQLITE_CONSTRAINT; }
 
-std::int64_t column_of(const ParsedFile& f, std::string_view name) {
-  for (std::size_t i = 0; i < f.columns.size(); ++i)
-    if (f.columns[i] == name) return static_cast<std::int64_t>(i) + 1;
-  return 1;
-}
 
 struct Existing {
   std::int64_t file_id;
@@ -134,12 +140,12 @@ constexpr std::string_view kInsertFile =
     "VALUES (?1, ?2, ?3, ?4, ?5, ?6, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), ?7)";
 
 constexpr std::string_view kInsertTrip =
-    "INSERT INTO trips (file_id, train_number, driver_id, driver_name, co_driver_id, loco_type, "
+    "INSERT INTO trips (id, file_id, train_number, driver_id, driver_name, co_driver_id, loco_type, "
     "loco_number, route, service_kind, loco_role, device, depot, start_station, end_station, "
     "start_date, gross_t, cars, length_units, payload_t, loaded_cars, empty_cars, "
     "passenger_cars, pipe_standard_kpa, formation, start_ms, end_ms, row_count, facts) VALUES "
     "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, "
-    "?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28)";
+    "?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28, ?29)";
 
 constexpr std::string_view kInsertRecord =
     "INSERT INTO records (trip_id, seq, line, source_seq, time_ms, event_name, event_code, "
@@ -162,52 +168,354 @@ std::string records_insert_sql(std::size_t rows) {
   return sql;
 }
 
-// Binds one record at parameters base+1 .. base+27. Text is bound without
-// copying: `row` and `extra_buf` must outlive the statement's next step.
-void bind_record(store::Statement& st, int b, std::int64_t trip_id, std::int64_t seq,
-                 const RecordRow& row, std::string& extra_buf) {
-  st.bind(b + 1, trip_id).bind(b + 2, seq).bind(b + 3, row.line).bind(b + 4, row.seq);
-  st.bind(b + 5, row.time_ms).bind_static(b + 6, row.event_name).bind(b + 7, row.event_code);
-  st.bind_static_opt(b + 8, row.route_id).bind(b + 9, row.km_post_m).bind(b + 10, row.distance_m);
-  st.bind_static_opt(b + 11, row.signal_id).bind_static_opt(b + 12, row.signal_type);
-  st.bind_static_opt(b + 13, row.cab_signal).bind(b + 14, row.speed_kmh);
-  st.bind(b + 15, row.limit_kmh).bind_static_opt(b + 16, row.handle_state);
-  if (row.neutral)
-    st.bind(b + 17, *row.neutral ? 1 : 0);
-  else
-    st.bind_null(b + 17);
-  st.bind(b + 18, row.direction);
-  if (row.mode)
-    st.bind_static(b + 19, mode_text(*row.mode));
-  else
-    st.bind_null(b + 19);
-  st.bind(b + 20, row.handle_level).bind(b + 21, row.pipe_kpa).bind(b + 22, row.cylinder_kpa);
-  st.bind(b + 23, row.eq_res_kpa).bind(b + 24, row.eq_res2_kpa).bind(b + 25, row.rpm_current);
-  st.bind_static_opt(b + 26, row.other);
-  if (row.extra.empty()) {
-    st.bind_null(b + 27);
-  } else {
-    extra_json(extra_buf, row.extra);
-    st.bind_static(b + 27, extra_buf);
-  }
-}
-
-// Checks the pipeline's own invariants on parsed content before any write.
-void validate(const ParsedFile& f, const std::string& name) {
-  if (f.rows.empty()) throw ParseError(name, 1, 1, "", "file has no record rows");
-  const std::int64_t time_col = column_of(f, "时间");
-  for (std::size_t i = 1; i < f.rows.size(); ++i) {
-    const std::int64_t back = f.rows[i - 1].time_ms - f.rows[i].time_ms;
-    if (back > kMaxClockBackstepMs)
-      throw ParseError(name, f.rows[i].line, time_col, "时间",
-                       "time goes backwards by " + std::to_string(back / 1000) +
-                           " s (more than a day) after line " + std::to_string(f.rows[i - 1].line));
-  }
+// Transparent huge pages for a fresh (untouched) buffer; harmless where unsupported.
+void advise_huge_pages(void* p, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t k2M = std::uintptr_t{2} << 20;
+  std::uintptr_t b = reinterpret_cast<std::uintptr_t>(p);
+  std::uintptr_t e = b + bytes;
+  b = (b + k2M - 1) & ~(k2M - 1);
+  e &= ~(k2M - 1);
+  if (e > b) ::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
 }
 
 std::string base_name(const std::string& name) {
   auto fn = std::filesystem::path(name).filename().string();
   return fn.empty() ? name : fn;
+}
+
+// 0-based file column holding `kind`, npos when the file has none.
+std::size_t column_index(const std::vector<std::string>& cols, Column kind) {
+  for (std::size_t i = 0; i < cols.size(); ++i)
+    if (column_for(cols[i]) == kind) return i;
+  return std::string::npos;
+}
+
+// The file column a store CHECK failure is about: "CHECK constraint failed:
+// speed_kmh BETWEEN 0 AND 400" -> the column read into speed_kmh (the store's
+// column names are the English aliases). npos when it cannot tell.
+std::size_t refused_column(const std::vector<std::string>& cols, std::string_view msg) {
+  const std::string_view tag = "constraint failed: ";
+  const std::size_t p = msg.find(tag);
+  if (p == std::string_view::npos) return std::string::npos;
+  std::string_view c = msg.substr(p + tag.size());
+  c = c.substr(0, c.find_first_of(" <>=!(,"));
+  if (c == "seq" || c == "line" || c == "source_seq") return std::string::npos;  // ours
+  if (c == "event_code") return column_index(cols, Column::kEvent);
+  Column kind = column_for(c);
+  if (c == "mode" || kind == Column::kNeutral || kind == Column::kDirection) {
+    const std::size_t hs = column_index(cols, Column::kHandleState);
+    if (hs != std::string::npos) return hs;
+    kind = c == "mode" ? Column::kTractionBrake : kind;
+  }
+  return kind == Column::kUnknown ? std::string::npos : column_index(cols, kind);
+}
+
+// Foreign keys off for one ingest transaction (set before BEGIN, restored after
+// COMMIT / ROLLBACK: the pragma is a no-op inside a transaction). The ingest
+// writes records of one new trip id, then that trips row, then checks it
+// (StoreSink::end): the references are verified once per file instead of one
+// parent lookup per row (and, deferred, a scan of the file's records at the
+// trips insert): about 0.25 s per million rows.
+class ForeignKeysOff {
+ public:
+  explicit ForeignKeysOff(store::Connection& db) : db_(db) { db_.exec("PRAGMA foreign_keys=OFF"); }
+  ~ForeignKeysOff() {
+    try {
+      db_.exec("PRAGMA foreign_keys=ON");
+    } catch (...) {
+    }
+  }
+  ForeignKeysOff(const ForeignKeysOff&) = delete;
+  ForeignKeysOff& operator=(const ForeignKeysOff&) = delete;
+
+ private:
+  store::Connection& db_;
+};
+
+// Asks the caller to parse again with the km unit forced (see StoreSink).
+struct KmUnitRedo {
+  std::string unit;
+};
+
+// Streams parsed rows into the store inside the caller's transaction:
+//   begin: the trip id (max + 1; the files and trips rows go in at the end, when
+//          the km unit, start/end and row count are known), the prepared
+//          statements;
+//   row:   the pipeline's checks (clock back-steps), km post to metres, then into
+//          a kChunk-row slot buffer bound to one multi-row INSERT when full;
+//   end:   the tail, the files and trips rows, and the foreign-key check of
+//          everything written (the caller runs it under ForeignKeysOff).
+// km unit "auto" (§7 of lkj-format.md) depends on every value; the sink guesses
+// it from the first km value (a decimal below 10 000 -> km) and end() throws
+// KmUnitRedo when the final decision differs, so the caller rolls back and
+// parses again with the decided unit forced: same stored content, paid only by
+// files whose first km post misleads.
+class StoreSink final : public RowSink {
+ public:
+  StoreSink(store::Connection& db, const std::string& name, const std::string& sha,
+            std::int64_t size, bool rows_in_metres)
+      : db_(db), name_(name), sha_(sha), size_(size), rows_in_metres_(rows_in_metres) {}
+
+  void begin(const ParsedFile& f) override {
+    cols_ = f.columns;
+    time_col_ = column_index(cols_, Column::kTime);
+    km_unit_ = rows_in_metres_ ? "m" : f.km_unit;
+    {
+      store::Statement st = db_.prepare("SELECT coalesce(max(id), 0) + 1 FROM trips");
+      st.step();
+      trip_id_ = st.int64(0);
+    }
+    one_ = db_.prepare(records_insert_sql(1));
+    many_ = db_.prepare(records_insert_sql(kChunk));
+  }
+
+  void row(const RowView& v) override {
+    if (have_prev_) {
+      const std::int64_t back = prev_ms_ - v.time_ms;
+      if (back > kMaxClockBackstepMs) {
+        throw ParseError(name_, v.line, col_no(time_col_), col_name(time_col_, "时间"),
+                         "time goes backwards by " + std::to_string(back / 1000) +
+                             " s (more than a day) after line " + std::to_string(prev_line_));
+      }
+    }
+    have_prev_ = true;
+    prev_ms_ = v.time_ms;
+    prev_line_ = v.line;
+    start_ms_ = std::min(start_ms_, v.time_ms);
+    end_ms_ = std::max(end_ms_, v.time_ms);
+
+    Slot& s = slots_[fill_];
+    s.v = v;
+    s.v.extra = {};
+    s.seq = ++rows_;
+    if (!v.stable) {  // views into per-row scratch: copy them into the slot
+      std::string_view* texts[] = {&s.v.event_name, &s.v.route_id,     &s.v.signal_id,
+                                   &s.v.signal_type, &s.v.cab_signal, &s.v.handle_state,
+                                   &s.v.other};
+      std::size_t total = 0;
+      for (auto* t : texts) total += t->size();
+      s.text.clear();
+      s.text.reserve(total);  // no reallocation below: views stay valid
+      for (auto* t : texts) {
+        const std::size_t off = s.text.size();
+        s.text.append(*t);
+        *t = std::string_view(s.text.data() + off, t->size());
+      }
+    }
+    s.has_extra = !v.extra.empty();
+    if (s.has_extra) extra_json(s.extra, v.extra);
+    if (v.km_post) {
+      if (km_unit_.empty()) {  // guess; checked in end()
+        km_unit_ = v.km_post_decimal && std::fabs(*v.km_post) < 10000.0 ? "km" : "m";
+        guessed_ = true;
+      }
+      s.v.km_post = km_post_metres(*v.km_post, km_unit_);
+    }
+    if (++fill_ == kChunk) flush_chunk();
+  }
+
+  void end(const ParsedFile& f) override {
+    for (std::size_t k = 0; k < fill_; ++k) insert_one(slots_[k]);
+    fill_ = 0;
+    if (rows_ == 0) throw ParseError(name_, 1, 1, "", "file has no record rows");
+    if (guessed_ && km_unit_ != f.km_unit) throw KmUnitRedo{f.km_unit};
+    try {
+      store::Statement st = db_.prepare(kInsertFile);
+      st.bind(1, sha_).bind(2, base_name(name_)).bind(3, size_).bind(4, f.encoding);
+      st.bind(5, std::string_view(&f.separator, 1))
+          .bind(6, f.km_unit)
+          .bind(7, columns_json(f.columns));
+      st.run();
+    } catch (const store::SqliteError& e) {
+      if (!is_constraint(e)) throw;
+      throw ParseError(name_, 1, 1, "", std::string("store refused file facts: ") + e.what());
+    }
+    file_id_ = db_.last_insert_rowid();
+    const TripHeader& h = f.header;
+    try {
+      store::Statement st = db_.prepare(kInsertTrip);
+      st.bind(1, trip_id_).bind(2, file_id_).bind(3, h.train_number).bind(4, h.driver_id);
+      st.bind(5, h.driver_name).bind(6, h.co_driver_id).bind(7, h.loco_type);
+      st.bind(8, h.loco_number).bind(9, h.route).bind(10, h.service_kind).bind(11, h.loco_role);
+      st.bind(12, h.device).bind(13, h.depot).bind(14, h.start_station).bind(15, h.end_station);
+      st.bind(16, h.start_date).bind(17, h.gross_t).bind(18, h.cars).bind(19, h.length_units);
+      st.bind(20, h.payload_t).bind(21, h.loaded_cars).bind(22, h.empty_cars);
+      st.bind(23, h.passenger_cars).bind(24, h.pipe_standard_kpa).bind(25, h.formation);
+      st.bind(26, start_ms_).bind(27, end_ms_).bind(28, rows_);
+      st.bind(29, pairs_json(h.facts));
+      st.run();
+    } catch (const store::SqliteError& e) {
+      if (!is_constraint(e)) throw;
+      throw ParseError(name_, 1, 1, "", std::string("store refused trip header: ") + e.what());
+    }
+    // What foreign_keys would have checked: every record written references
+    // trip_id_, the trip references file_id_. Both rows must now exist.
+    store::Statement fk = db_.prepare(
+        "SELECT count(*) FROM trips t JOIN files f ON f.id = t.file_id "
+        "WHERE t.id = ?1 AND f.id = ?2");
+    fk.bind(1, trip_id_).bind(2, file_id_);
+    if (!fk.step() || fk.int64(0) != 1)
+      throw store::SqliteError("ingest: foreign key check failed for trip " +
+                                   std::to_string(trip_id_),
+                               SQLITE_CONSTRAINT_FOREIGNKEY);
+  }
+
+  IngestResult result() const {
+    IngestResult r;
+    r.path = name_;
+    r.sha256 = sha_;
+    r.status = IngestStatus::kIngested;
+    r.file_id = file_id_;
+    r.trip_id = trip_id_;
+    r.rows = rows_;
+    return r;
+  }
+  double insert_s() const { return insert_s_; }
+
+ private:
+  struct Slot {
+    RowView v;           // text views into the input, or into `text`
+    std::int64_t seq = 0;
+    std::string text;    // copies of per-row scratch views
+    std::string extra;   // JSON of the unknown columns when has_extra
+    bool has_extra = false;
+  };
+
+  static std::int64_t col_no(std::size_t c) {
+    return c == std::string::npos ? 0 : static_cast<std::int64_t>(c) + 1;
+  }
+  std::string col_name(std::size_t c, const char* fallback) const {
+    return c < cols_.size() ? cols_[c] : std::string(fallback);
+  }
+
+  // Binds one record at parameters b+1 .. b+27; text without copying (SQLITE_STATIC:
+  // the slot outlives the step).
+  void bind_slot(sqlite3_stmt* st, int b, const Slot& s) const {
+    const RowView& r = s.v;
+    int rc = SQLITE_OK;
+    auto i64 = [&](int i, std::int64_t x) { rc |= sqlite3_bind_int64(st, b + i, x); };
+    auto null = [&](int i) { rc |= sqlite3_bind_null(st, b + i); };
+    auto oint = [&](int i, const auto& x) {
+      if (x)
+        i64(i, static_cast<std::int64_t>(*x));
+      else
+        null(i);
+    };
+    auto oreal = [&](int i, const std::optional<double>& x) {
+      if (x)
+        rc |= sqlite3_bind_double(st, b + i, *x);
+      else
+        null(i);
+    };
+    auto text = [&](int i, std::string_view t) {
+      if (t.empty())
+        null(i);
+      else
+        rc |= sqlite3_bind_text(st, b + i, t.data(), static_cast<int>(t.size()), SQLITE_STATIC);
+    };
+    i64(1, trip_id_);
+    i64(2, s.seq);
+    i64(3, r.line);
+    oint(4, r.seq);
+    i64(5, r.time_ms);
+    rc |= sqlite3_bind_text(st, b + 6, r.event_name.data(), static_cast<int>(r.event_name.size()),
+                            SQLITE_STATIC);
+    oint(7, r.event_code);
+    text(8, r.route_id);
+    oreal(9, r.km_post);
+    oreal(10, r.distance_m);
+    text(11, r.signal_id);
+    text(12, r.signal_type);
+    text(13, r.cab_signal);
+    oreal(14, r.speed_kmh);
+    oreal(15, r.limit_kmh);
+    text(16, r.handle_state);
+    oint(17, r.neutral);
+    oint(18, r.direction);
+    if (r.mode)
+      text(19, mode_text(*r.mode));
+    else
+      null(19);
+    oreal(20, r.handle_level);
+    oreal(21, r.pipe_kpa);
+    oreal(22, r.cylinder_kpa);
+    oreal(23, r.eq_res_kpa);
+    oreal(24, r.eq_res2_kpa);
+    oreal(25, r.rpm_current);
+    text(26, r.other);
+    if (s.has_extra)
+      text(27, s.extra);
+    else
+      null(27);
+    if (rc != SQLITE_OK) throw store::SqliteError("bind record", rc);
+  }
+
+  void insert_one(const Slot& s) {
+    try {
+      bind_slot(one_->handle(), 0, s);
+      one_->run();
+    } catch (const store::SqliteError& e) {
+      if (!is_constraint(e)) throw;
+      const std::size_t c = refused_column(cols_, e.what());
+      throw ParseError(name_, s.v.line, col_no(c), col_name(c, ""),
+                       std::string("store refused row: ") + e.what());
+    }
+  }
+
+  void flush_chunk() {
+    const auto t0 = Clock::now();
+    try {
+      for (std::size_t k = 0; k < kChunk; ++k)
+        bind_slot(many_->handle(), static_cast<int>(k) * kRecordParams, slots_[k]);
+      many_->run();
+    } catch (const store::SqliteError& e) {
+      if (!is_constraint(e)) throw;
+      // The statement was rolled back as a whole: find the row to blame.
+      many_->reset();
+      for (std::size_t k = 0; k < kChunk; ++k) insert_one(slots_[k]);
+      throw;  // unreachable unless the constraint depends on the batch
+    }
+    fill_ = 0;
+    insert_s_ += seconds_since(t0);
+  }
+
+  store::Connection& db_;
+  const std::string& name_;
+  const std::string& sha_;
+  std::int64_t size_;
+  bool rows_in_metres_;
+  std::vector<std::string> cols_;
+  std::size_t time_col_ = std::string::npos;
+  std::string km_unit_;  // "m" | "km" in use; "" until decided or guessed
+  bool guessed_ = false;
+  std::int64_t file_id_ = 0, trip_id_ = 0, rows_ = 0;
+  std::int64_t start_ms_ = std::numeric_limits<std::int64_t>::max();
+  std::int64_t end_ms_ = std::numeric_limits<std::int64_t>::min();
+  bool have_prev_ = false;
+  std::int64_t prev_ms_ = 0, prev_line_ = 0;
+  std::optional<store::Statement> one_, many_;
+  std::array<Slot, kChunk> slots_;
+  std::size_t fill_ = 0;
+  double insert_s_ = 0;
+};
+
+std::optional<Existing> duplicate_of(store::Connection& db, const std::string& sha,
+                                     const std::string& name, IngestResult* r) {
+  auto e = find_file(db, sha);
+  if (e) {
+    r->path = name;
+    r->sha256 = sha;
+    r->status = IngestStatus::kDuplicate;
+    r->file_id = e->file_id;
+    r->trip_id = e->trip_id;
+    r->rows = e->rows;
+  }
+  return e;
 }
 
 }  // namespace
@@ -228,136 +536,97 @@ const IngestTimings& last_ingest_timings() { return g_timings; }
 
 IngestResult store_parsed(store::Store& store, const ParsedFile& f, const std::string& name,
                           const std::string& sha, std::int64_t size) {
-  validate(f, name);
   store::Connection& db = store.db();
-  IngestResult r;
-  r.path = name;
-  r.sha256 = sha;
-  auto t0 = Clock::now();
+  ForeignKeysOff fk_off(db);  // outlives the transaction
   store::Transaction tx(db);
+  IngestResult r;
   // Re-check under the write lock: another process may have ingested it.
-  if (auto e = find_file(db, sha)) {
-    r.status = IngestStatus::kDuplicate;
-    r.file_id = e->file_id;
-    r.trip_id = e->trip_id;
-    r.rows = e->rows;
-    return r;  // rollback of an empty transaction writes nothing
-  }
-  try {
-    store::Statement st = db.prepare(kInsertFile);
-    st.bind(1, sha).bind(2, base_name(name)).bind(3, size).bind(4, f.encoding);
-    st.bind(5, std::string_view(&f.separator, 1))
-        .bind(6, f.km_unit)
-        .bind(7, columns_json(f.columns));
-    st.run();
-  } catch (const store::SqliteError& e) {
-    if (!is_constraint(e)) throw;
-    throw ParseError(name, 1, 1, "", std::string("store refused file facts: ") + e.what());
-  }
-  r.file_id = db.last_insert_rowid();
-
-  std::int64_t start_ms = std::numeric_limits<std::int64_t>::max();
-  std::int64_t end_ms = std::numeric_limits<std::int64_t>::min();
+  if (duplicate_of(db, sha, name, &r)) return r;  // rollback of an empty transaction
+  StoreSink sink(db, name, sha, size, /*rows_in_metres=*/true);
+  sink.begin(f);
+  std::vector<std::pair<std::string_view, std::string_view>> extra;
   for (const RecordRow& row : f.rows) {
-    start_ms = std::min(start_ms, row.time_ms);
-    end_ms = std::max(end_ms, row.time_ms);
+    RowView v;
+    auto text = [](const std::optional<std::string>& s) {
+      return s ? std::string_view(*s) : std::string_view();
+    };
+    v.line = row.line;
+    v.seq = row.seq;
+    v.time_ms = row.time_ms;
+    v.event_name = row.event_name;
+    v.event_code = row.event_code;
+    v.route_id = text(row.route_id);
+    v.km_post = row.km_post_m;
+    v.distance_m = row.distance_m;
+    v.signal_id = text(row.signal_id);
+    v.signal_type = text(row.signal_type);
+    v.cab_signal = text(row.cab_signal);
+    v.speed_kmh = row.speed_kmh;
+    v.limit_kmh = row.limit_kmh;
+    v.handle_state = text(row.handle_state);
+    v.neutral = row.neutral;
+    v.direction = row.direction;
+    v.mode = row.mode;
+    v.handle_level = row.handle_level;
+    v.pipe_kpa = row.pipe_kpa;
+    v.cylinder_kpa = row.cylinder_kpa;
+    v.eq_res_kpa = row.eq_res_kpa;
+    v.eq_res2_kpa = row.eq_res2_kpa;
+    v.rpm_current = row.rpm_current;
+    v.other = text(row.other);
+    extra.assign(row.extra.begin(), row.extra.end());
+    v.extra = extra;
+    v.stable = true;  // `f` outlives the sink
+    sink.row(v);
   }
-  const TripHeader& h = f.header;
-  try {
-    store::Statement st = db.prepare(kInsertTrip);
-    st.bind(1, *r.file_id).bind(2, h.train_number).bind(3, h.driver_id).bind(4, h.driver_name);
-    st.bind(5, h.co_driver_id).bind(6, h.loco_type).bind(7, h.loco_number).bind(8, h.route);
-    st.bind(9, h.service_kind).bind(10, h.loco_role).bind(11, h.device).bind(12, h.depot);
-    st.bind(13, h.start_station).bind(14, h.end_station).bind(15, h.start_date);
-    st.bind(16, h.gross_t).bind(17, h.cars).bind(18, h.length_units).bind(19, h.payload_t);
-    st.bind(20, h.loaded_cars).bind(21, h.empty_cars).bind(22, h.passenger_cars);
-    st.bind(23, h.pipe_standard_kpa).bind(24, h.formation);
-    st.bind(25, start_ms).bind(26, end_ms).bind(27, static_cast<std::int64_t>(f.rows.size()));
-    st.bind(28, pairs_json(h.facts));
-    st.run();
-  } catch (const store::SqliteError& e) {
-    if (!is_constraint(e)) throw;
-    throw ParseError(name, 1, 1, "", std::string("store refused trip header: ") + e.what());
-  }
-  r.trip_id = db.last_insert_rowid();
-
-  // Rows go in kChunk at a time through one multi-row INSERT (amortises the
-  // per-statement VDBE work, ~2x faster than single rows); the tail and the
-  // search for an offending row use the single-row statement.
-  store::Statement one = db.prepare(records_insert_sql(1));
-  store::Statement many = db.prepare(records_insert_sql(kChunk));
-  std::vector<std::string> extras(kChunk);
-  const std::size_t n = f.rows.size();
-  const std::int64_t trip_id = *r.trip_id;
-  auto insert_one = [&](std::size_t i) {
-    try {
-      bind_record(one, 0, trip_id, static_cast<std::int64_t>(i) + 1, f.rows[i], extras[0]);
-      one.run();
-    } catch (const store::SqliteError& e) {
-      if (!is_constraint(e)) throw;
-      throw ParseError(name, f.rows[i].line, 1, "", std::string("store refused row: ") + e.what());
-    }
-  };
-  std::size_t i = 0;
-  for (; i + kChunk <= n; i += kChunk) {
-    try {
-      for (std::size_t k = 0; k < kChunk; ++k)
-        bind_record(many, static_cast<int>(k) * kRecordParams, trip_id,
-                    static_cast<std::int64_t>(i + k) + 1, f.rows[i + k], extras[k]);
-      many.run();
-    } catch (const store::SqliteError& e) {
-      if (!is_constraint(e)) throw;
-      // The statement was rolled back as a whole: find the row to blame.
-      many.reset();
-      for (std::size_t k = 0; k < kChunk; ++k) insert_one(i + k);
-      throw;  // unreachable unless the constraint depends on the batch
-    }
-  }
-  for (; i < n; ++i) insert_one(i);
-  const std::int64_t seq = static_cast<std::int64_t>(n);
-  g_timings.insert_s = seconds_since(t0);
-  auto t1 = Clock::now();
+  sink.end(f);
   tx.commit();
-  g_timings.commit_s = seconds_since(t1);
-  r.status = IngestStatus::kIngested;
-  r.rows = seq;
-  return r;
+  return sink.result();
 }
 
 IngestResult ingest_bytes(store::Store& store, std::string_view bytes, const std::string& name,
                           const IngestOptions& options) {
-  g_timings = {};
   IngestResult r;
   r.path = name;
+  g_timings = {};
   auto t0 = Clock::now();
   r.sha256 = store::sha256_hex(bytes);
   g_timings.hash_s = seconds_since(t0);
   store::Connection& db = store.db();
-  if (auto e = find_file(db, r.sha256)) {
-    r.status = IngestStatus::kDuplicate;
-    r.file_id = e->file_id;
-    r.trip_id = e->trip_id;
-    r.rows = e->rows;
-    return r;
-  }
-  try {
-    ParseOptions po;
-    po.encoding = options.encoding;
-    po.km_unit = options.km_unit;
-    po.file_name = name;
-    auto t1 = Clock::now();
-    ParsedFile parsed = parse_lkj(bytes, po);
-    g_timings.parse_s = seconds_since(t1);
-    // Statement journals of the multi-row INSERT stay in memory. The page cache
-    // stays at SQLite's default: a bigger one measured no faster (docs/store.md).
-    db.exec("PRAGMA temp_store=MEMORY");
-    IngestResult s =
-        store_parsed(store, parsed, name, r.sha256, static_cast<std::int64_t>(bytes.size()));
-    return s;
-  } catch (const ParseError& e) {
-    r.status = IngestStatus::kRejected;
-    r.error = e.what();
-    return r;
+  if (duplicate_of(db, r.sha256, name, &r)) return r;
+  ParseOptions po;
+  po.encoding = options.encoding;
+  po.km_unit = options.km_unit;
+  po.file_name = name;
+  // Statement journals of the multi-row INSERT stay in memory.
+  db.exec("PRAGMA temp_store=MEMORY");
+  for (int attempt = 0;; ++attempt) {
+    try {
+      // Parse and insert in one pass inside the write transaction: a rejection
+      // anywhere rolls the whole file back (nothing written).
+      ForeignKeysOff fk_off(db);  // outlives the transaction
+      store::Transaction tx(db);
+      IngestResult dup;
+      if (duplicate_of(db, r.sha256, name, &dup)) return dup;
+      StoreSink sink(db, name, r.sha256, static_cast<std::int64_t>(bytes.size()),
+                     /*rows_in_metres=*/false);
+      auto t1 = Clock::now();
+      parse_lkj_stream(bytes, po, sink);
+      const double streamed = seconds_since(t1);
+      g_timings.insert_s = sink.insert_s();
+      g_timings.parse_s = streamed - sink.insert_s();
+      auto t2 = Clock::now();
+      tx.commit();
+      g_timings.commit_s = seconds_since(t2);
+      return sink.result();
+    } catch (const KmUnitRedo& redo) {
+      if (attempt > 0) throw std::logic_error("ingest: km unit undecided after a forced parse");
+      po.km_unit = redo.unit;  // rolled back; parse again with the decided unit
+    } catch (const ParseError& e) {
+      r.status = IngestStatus::kRejected;
+      r.error = e.what();
+      return r;
+    }
   }
 }
 
@@ -373,18 +642,42 @@ IngestResult ingest_file(store::Store& store, const std::filesystem::path& path,
   };
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) return rejected("is a directory");
-  std::FILE* fp = std::fopen(name.c_str(), "rb");
-  if (!fp) return rejected(std::strerror(errno));
-  std::string bytes;
-  if (auto size = std::filesystem::file_size(path, ec); !ec) bytes.reserve(size);
-  char buf[1 << 16];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, fp)) > 0) bytes.append(buf, n);
-  const bool failed = std::ferror(fp) != 0;
-  const int err = errno;
-  std::fclose(fp);
-  if (failed) return rejected(std::strerror(err));
-  return ingest_bytes(store, bytes, name, options);
+  const int fd = ::open(name.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return rejected(std::strerror(errno));
+  // One read(2) loop straight into an uninitialised buffer (no zero fill, no
+  // second copy; huge pages where available: 4 KiB faults on a 100 MB export cost
+  // more than hashing it); grows when the file turns out bigger than fstat said.
+  struct stat sb{};
+  std::size_t cap = ::fstat(fd, &sb) == 0 && sb.st_size > 0
+                        ? static_cast<std::size_t>(sb.st_size) + 1
+                        : std::size_t{1} << 16;
+  std::unique_ptr<char[]> buf;
+  auto allocate = [&](std::size_t n) {
+    std::unique_ptr<char[]> b(new char[n]);
+    advise_huge_pages(b.get(), n);
+    return b;
+  };
+  buf = allocate(cap);
+  std::size_t len = 0;
+  for (;;) {
+    if (len == cap) {
+      std::unique_ptr<char[]> bigger = allocate(cap * 2);
+      std::memcpy(bigger.get(), buf.get(), len);
+      buf = std::move(bigger);
+      cap *= 2;
+    }
+    const ssize_t n = ::read(fd, buf.get() + len, cap - len);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      return rejected(std::strerror(err));
+    }
+    if (n == 0) break;
+    len += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  return ingest_bytes(store, std::string_view(buf.get(), len), name, options);
 }
 
 std::vector<std::filesystem::path> expand_inputs(const std::vector<std::string>& paths) {

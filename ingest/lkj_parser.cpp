@@ -116,9 +116,10 @@ void advise_huge_pages(const void* p, std::size_t bytes) {
 
 class Parser {
  public:
-  Parser(std::string_view bytes, const ParseOptions& options)
+  Parser(std::string_view bytes, const ParseOptions& options, RowSink& sink)
       : bytes_(bytes),
         options_(options),
+        sink_(sink),
         file_(options.file_name.empty() ? "<input>" : options.file_name) {}
 
   ParsedFile run();
@@ -133,12 +134,15 @@ class Parser {
   void apply_facts();
   void apply_fact(const Fact& f, HeaderKey key);
   void begin_records();
-  void parse_row(const std::vector<std::string_view>& fields, std::int64_t line);
+  void parse_row(const std::vector<std::string_view>& fields, std::int64_t line, bool stable);
   double number(std::string_view v, std::int64_t line, std::size_t col, bool* has);
+  std::string fixed_km_unit() const;
+  void begin_rows();
   void decide_km_unit();
 
   std::string_view bytes_;
   const ParseOptions& options_;
+  RowSink& sink_;
   std::string file_;
   ParsedFile out_;
   std::vector<Fact> facts_;
@@ -156,6 +160,11 @@ class Parser {
   // Km-post unit evidence.
   bool km_any_decimal_ = false;
   double km_max_abs_ = 0;
+
+  // The row being handed to the sink, and its per-row storage.
+  RowView row_;
+  std::vector<std::pair<std::string_view, std::string_view>> extra_;
+  std::string joined_handle_;
 };
 
 std::size_t Parser::read_preamble(std::string_view text, std::int64_t* line) {
@@ -434,18 +443,20 @@ double Parser::number(std::string_view v, std::int64_t line, std::size_t col, bo
   fail(line, col, "not a number: '" + std::string(v) + "'");
 }
 
-void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t line) {
-  RecordRow& r = out_.rows.emplace_back();
+void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t line,
+                       bool stable) {
+  RowView& r = row_;
+  r = RowView{};
+  extra_.clear();
   r.line = line;
+  r.stable = stable;
   std::string_view zero, dir, tb;
   bool have_time = false;
   const std::size_t n = fields.size();
   for (std::size_t i = 0; i < n; ++i) {
     const std::string_view v = fields[i];
     bool has = false;
-    auto opt_text = [&](std::optional<std::string>& dst) {
-      if (!v.empty()) dst.emplace(v);
-    };
+    auto opt_text = [&](std::string_view& dst) { dst = v; };
     auto opt_num = [&](std::optional<double>& dst) {
       const double x = number(v, line, i, &has);
       if (has) dst = x;
@@ -463,7 +474,7 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
     };
     switch (kinds_[i]) {
       case Column::kUnknown:
-        if (!v.empty() || !out_.columns[i].empty()) r.extra.emplace_back(out_.columns[i], v);
+        if (!v.empty() || !out_.columns[i].empty()) extra_.emplace_back(out_.columns[i], v);
         break;
       case Column::kSeq:
         if (!v.empty()) {
@@ -496,16 +507,19 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
       }
       case Column::kEvent:
         if (v.empty()) fail(line, i, "missing event name");
-        r.event_name.assign(v);
+        r.event_name = v;
+        // A code as written ("0xEB", "235"), else the vendor code of a known name.
         r.event_code = parse_event_code(v);
+        if (!r.event_code) r.event_code = known_event_code(v);
         break;
       case Column::kRouteId:
         opt_text(r.route_id);
         break;
       case Column::kKmPost:
-        if (opt_num(r.km_post_m)) {
-          km_any_decimal_ = km_any_decimal_ || v.find('.') != std::string_view::npos;
-          km_max_abs_ = std::max(km_max_abs_, std::fabs(*r.km_post_m));
+        if (opt_num(r.km_post)) {
+          r.km_post_decimal = v.find('.') != std::string_view::npos;
+          km_any_decimal_ = km_any_decimal_ || r.km_post_decimal;
+          km_max_abs_ = std::max(km_max_abs_, std::fabs(*r.km_post));
         }
         break;
       case Column::kDistance:
@@ -531,7 +545,7 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
           HandleState hs;
           if (!parse_handle_state(v, &hs))
             fail(line, i, "unrecognised 工况: '" + std::string(v) + "'");
-          r.handle_state.emplace(v);
+          r.handle_state = v;
           r.neutral = hs.neutral;
           r.direction = hs.direction;
           r.mode = hs.mode;
@@ -571,8 +585,8 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
   }
   (void)have_time;
   if (split_handle_ && (!zero.empty() || !dir.empty() || !tb.empty())) {
-    std::string joined;
-    joined.reserve(zero.size() + dir.size() + tb.size());
+    std::string& joined = joined_handle_;
+    joined.clear();
     joined.append(zero).append(dir).append(tb);
     // Validate each split column on its own so an error names the right column.
     const std::pair<std::string_view, Column> parts[] = {
@@ -590,36 +604,40 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
     r.neutral = hs.neutral;
     r.direction = hs.direction;
     r.mode = hs.mode;
-    r.handle_state = std::move(joined);
+    r.handle_state = joined;
+    r.stable = false;
   }
+  r.extra = extra_;
+  sink_.row(r);
 }
 
-void Parser::decide_km_unit() {
-  std::string unit = options_.km_unit;
+// "m" / "km" when the option or the column's unit suffix decides; "" when the values do.
+std::string Parser::fixed_km_unit() const {
+  const std::string& unit = options_.km_unit;
   if (unit != "auto" && unit != "m" && unit != "km") {
     throw ParseError(file_, 0, 0, "km_unit",
                      "unknown km_unit option '" + unit + "' (expected auto, m or km)");
   }
-  if (unit == "auto") {
-    if (km_header_unit_ == "km" || km_header_unit_ == "公里") {
-      unit = "km";
-    } else if (km_header_unit_ == "m" || km_header_unit_ == "米") {
-      unit = "m";
-    } else {
-      unit = km_any_decimal_ && km_max_abs_ < 10000.0 ? "km" : "m";
-    }
-  }
+  if (unit != "auto") return unit;
+  if (km_header_unit_ == "km" || km_header_unit_ == "公里") return "km";
+  if (km_header_unit_ == "m" || km_header_unit_ == "米") return "m";
+  return "";
+}
+
+void Parser::begin_rows() {
+  out_.km_unit = fixed_km_unit();
+  sink_.begin(out_);
+}
+
+void Parser::decide_km_unit() {
+  std::string unit = fixed_km_unit();
+  if (unit.empty()) unit = km_any_decimal_ && km_max_abs_ < 10000.0 ? "km" : "m";
   out_.km_unit = unit;
-  if (unit == "km") {
-    for (RecordRow& r : out_.rows) {
-      if (r.km_post_m) r.km_post_m = std::round(*r.km_post_m * 1e6) / 1e3;  // to mm
-    }
-  }
 }
 
 ParsedFile Parser::run() {
   if (options_.km_unit != "auto" && options_.km_unit != "m" && options_.km_unit != "km") {
-    decide_km_unit();  // throws
+    fixed_km_unit();  // throws
   }
   const DecodedText decoded = decode_export(bytes_, options_.encoding, file_);
   const std::string_view text = decoded.text(bytes_);
@@ -652,17 +670,12 @@ ParsedFile Parser::run() {
   for (std::string_view f : fields) out_.columns.emplace_back(f);
   map_columns(header_line_no);
 
-  // Rough row count for one allocation: newlines after the header.
-  out_.rows.reserve(static_cast<std::size_t>(
-      std::count(text.begin() + static_cast<std::ptrdiff_t>(header_pos), text.end(), '\n')));
-  if (out_.rows.capacity() * sizeof(RecordRow) >= (std::size_t{8} << 20)) {
-    advise_huge_pages(out_.rows.data(), out_.rows.capacity() * sizeof(RecordRow));
-  }
-
+  extra_.reserve(out_.columns.size());
   const std::size_t ncols = out_.columns.size();
   bool in_header_rows = true;
   std::int64_t row_line = 0;
-  while (reader.next(&fields, &row_line)) {
+  bool stable = false;
+  while (reader.next(&fields, &row_line, &stable)) {
     if (std::all_of(fields.begin(), fields.end(), [](std::string_view f) { return f.empty(); })) {
       continue;  // blank line (or only separators)
     }
@@ -685,18 +698,89 @@ ParsedFile Parser::run() {
       }
       in_header_rows = false;
       apply_facts();
+      begin_rows();
     }
-    parse_row(fields, row_line);
+    parse_row(fields, row_line, stable);
   }
-  if (in_header_rows) apply_facts();
+  if (in_header_rows) {
+    apply_facts();
+    begin_rows();
+  }
   decide_km_unit();
+  sink_.end(out_);
   return std::move(out_);
 }
 
+// parse_lkj's sink: every row into a RecordRow, km converted once the unit is known.
+class CollectSink final : public RowSink {
+ public:
+  explicit CollectSink(std::size_t expected_rows) {
+    rows_.reserve(expected_rows);
+    if (rows_.capacity() * sizeof(RecordRow) >= (std::size_t{8} << 20)) {
+      advise_huge_pages(rows_.data(), rows_.capacity() * sizeof(RecordRow));
+    }
+  }
+  void begin(const ParsedFile&) override {}
+  void row(const RowView& v) override {
+    RecordRow& r = rows_.emplace_back();
+    auto text = [](std::optional<std::string>& dst, std::string_view s) {
+      if (!s.empty()) dst.emplace(s);
+    };
+    r.line = v.line;
+    r.seq = v.seq;
+    r.time_ms = v.time_ms;
+    r.event_name.assign(v.event_name);
+    r.event_code = v.event_code;
+    text(r.route_id, v.route_id);
+    r.km_post_m = v.km_post;
+    r.distance_m = v.distance_m;
+    text(r.signal_id, v.signal_id);
+    text(r.signal_type, v.signal_type);
+    text(r.cab_signal, v.cab_signal);
+    r.speed_kmh = v.speed_kmh;
+    r.limit_kmh = v.limit_kmh;
+    text(r.handle_state, v.handle_state);
+    r.neutral = v.neutral;
+    r.direction = v.direction;
+    r.mode = v.mode;
+    r.handle_level = v.handle_level;
+    r.pipe_kpa = v.pipe_kpa;
+    r.cylinder_kpa = v.cylinder_kpa;
+    r.eq_res_kpa = v.eq_res_kpa;
+    r.eq_res2_kpa = v.eq_res2_kpa;
+    r.rpm_current = v.rpm_current;
+    text(r.other, v.other);
+    for (const auto& [k, x] : v.extra) r.extra.emplace_back(k, x);
+  }
+  void end(const ParsedFile& meta) override {
+    if (meta.km_unit == "km") {
+      for (RecordRow& r : rows_) {
+        if (r.km_post_m) r.km_post_m = km_post_metres(*r.km_post_m, "km");
+      }
+    }
+  }
+  std::vector<RecordRow> take() { return std::move(rows_); }
+
+ private:
+  std::vector<RecordRow> rows_;
+};
+
 }  // namespace
 
+double km_post_metres(double as_written, std::string_view km_unit) {
+  return km_unit == "km" ? std::round(as_written * 1e6) / 1e3 : as_written;  // to mm
+}
+
+ParsedFile parse_lkj_stream(std::string_view bytes, const ParseOptions& options, RowSink& sink) {
+  return Parser(bytes, options, sink).run();
+}
+
 ParsedFile parse_lkj(std::string_view bytes, const ParseOptions& options) {
-  return Parser(bytes, options).run();
+  // Rough row count for one allocation: the newlines.
+  CollectSink sink(static_cast<std::size_t>(std::count(bytes.begin(), bytes.end(), '\n')));
+  ParsedFile f = Parser(bytes, options, sink).run();
+  f.rows = sink.take();
+  return f;
 }
 
 }  // namespace ltd::ingest

@@ -4,6 +4,7 @@
 // posts are converted to metres at parse time. See docs/lkj-format.md.
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -93,5 +94,54 @@ class ParseError : public std::runtime_error {
 
 // Parse a whole export held in memory. Pure; throws ParseError.
 ParsedFile parse_lkj(std::string_view bytes, const ParseOptions& options = {});
+
+// ---- Streaming form (the ingest path): no row vector is materialised.
+
+// One record row as the streaming parser hands it over. Same fields and meaning as
+// RecordRow except: text fields are views (empty = absent), `km_post` is the value as
+// written (the file's unit is decided at the end, see RowSink), and `extra` pairs the
+// header name with the raw text.
+struct RowView {
+  std::int64_t line = 0;
+  std::optional<std::int64_t> seq;
+  std::int64_t time_ms = 0;
+  std::string_view event_name;
+  std::optional<int> event_code;
+  std::string_view route_id, signal_id, signal_type, cab_signal, handle_state, other;
+  std::optional<double> km_post;  // as written, unit not applied
+  bool km_post_decimal = false;   // the km cell had a decimal point (unit evidence)
+  std::optional<double> distance_m, speed_kmh, limit_kmh, handle_level, pipe_kpa, cylinder_kpa,
+      eq_res_kpa, eq_res2_kpa, rpm_current;
+  std::optional<bool> neutral;
+  std::optional<int> direction;
+  std::optional<HandleMode> mode;
+  std::span<const std::pair<std::string_view, std::string_view>> extra;
+  // True when every view stays valid until RowSink::end returns (they point into the
+  // decoded text or the column names); false when some point into per-row scratch
+  // memory (quoted records, joined split 工况), valid only during row().
+  bool stable = false;
+};
+
+class RowSink {
+ public:
+  virtual ~RowSink() = default;
+  // Once, before the first row (or before end() for a file without rows): columns,
+  // encoding, separator and header are final; `meta.km_unit` is "m" or "km" when fixed
+  // by the option or the column name, "" when it will be decided from the values (§7).
+  virtual void begin(const ParsedFile& meta) = 0;
+  virtual void row(const RowView& r) = 0;
+  // After the last row, with `meta.km_unit` decided. Views of stable rows are valid
+  // until this returns. Not called when the parse throws.
+  virtual void end(const ParsedFile& meta) = 0;
+};
+
+// Parses like parse_lkj, handing rows to `sink` as they are read; returns the file's
+// facts (columns, header, encoding, km_unit) with `rows` empty. Throws ParseError (and
+// whatever the sink throws).
+ParsedFile parse_lkj_stream(std::string_view bytes, const ParseOptions& options, RowSink& sink);
+
+// The km-post value of a row in metres, given the file's unit ("m" or "km"): km are
+// multiplied by 1000 and rounded to the millimetre.
+double km_post_metres(double as_written, std::string_view km_unit);
 
 }  // namespace ltd::ingest

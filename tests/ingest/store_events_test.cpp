@@ -114,7 +114,10 @@ TEST(StoreEvents, ConstraintViolationIsARejectionAtTheRowAndWritesNothing) {
     FAIL() << "stored a negative speed";
   } catch (const ParseError& e) {
     EXPECT_EQ(e.line, 13);
-    EXPECT_EQ(std::string(e.what()).rfind("dir/t.csv:13:1: store refused row: ", 0), 0u)
+    // The column is the one the refused store column was read from (速度 -> speed_kmh).
+    EXPECT_EQ(e.column, 5) << e.what();
+    EXPECT_EQ(e.field, "速度") << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("dir/t.csv:13:5: 速度: store refused row: ", 0), 0u)
         << e.what();
   }
   EXPECT_EQ(testutil::count(s.db(), "files"), 0);
