@@ -1,18 +1,22 @@
 // Ingest throughput against sqlite3's own CSV import of the same rows.
 //
-//   ingest_bench [--rows N] [--json] [--keep DIR]
+//   ingest_bench [--rows N] [--runs R] [--json] [--keep DIR]
 //
 // 1. Generates an N-row LKJ export (UTF-8 CSV, ingest_synth.h) in a temp dir.
-// 2. Times `ltdscore ingest` of it (a fresh store; the whole process: read,
-//    SHA-256, parse, validate, type, insert, commit, WAL checkpoint).
-// 3. Exports the stored records as plain CSV (`sqlite3 -csv`, untimed) and
-//    times `sqlite3 plain.db` `.import`ing them into a table with the same
-//    columns and declared types (no constraints, no key).
+// 2. Times `ltdscore ingest` of it into a fresh store (the whole process: read,
+//    SHA-256, parse, validate, type, insert, commit, WAL checkpoint, close).
+// 3. Exports the stored records as plain CSV (`sqlite3 -csv`, untimed: the
+//    same rows and columns) and times `sqlite3 plain.db` `.import`ing them into
+//    a fresh file with a table of the same columns, declared types and primary
+//    key (trip_id, seq), WITHOUT ROWID like ours; sqlite3's defaults otherwise.
+// 2 and 3 alternate R times (default 3), every run into a new db file in the
+// same directory (same disk); the medians give the ratio (ingest / .import).
 // 4. Repeats the ingest in-process to split the time into hash / parse /
-//    insert / commit.
-// Prints both rates and their ratio (ingest / sqlite3 .import).
+//    insert / commit. Load averages before and after are printed: the figures
+//    are only comparable on a quiet machine.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -53,32 +57,61 @@ double timed_system(const std::string& cmd, double* cpu = nullptr) {
   return s;
 }
 
-std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+std::string q(const std::filesystem::path& p) {
+  std::string s(1, '\'');  // (operator+ on a literal trips GCC 12's -Wrestrict)
+  s += p.string();
+  s += '\'';
+  return s;
+}
 
+void remove_db(const std::filesystem::path& p) {
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"})
+    std::filesystem::remove(p.string() + suffix);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+}
+
+std::string loadavg() {
+  double l[3] = {0, 0, 0};
+  if (getloadavg(l, 3) != 3) return "?";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2f %.2f %.2f", l[0], l[1], l[2]);
+  return buf;
+}
+
+// The columns, declared types and primary key of schema/0001_events.sql's records
+// (no CHECK, NOT NULL or foreign key: those are ours to pay for).
 constexpr const char* kPlainTable =
     "CREATE TABLE records (trip_id INTEGER, seq INTEGER, line INTEGER, source_seq INTEGER, "
     "time_ms INTEGER, event_name TEXT, event_code INTEGER, route_id TEXT, km_post_m REAL, "
     "distance_m REAL, signal_id TEXT, signal_type TEXT, cab_signal TEXT, speed_kmh REAL, "
     "limit_kmh REAL, handle_state TEXT, neutral INTEGER, direction INTEGER, mode TEXT, "
     "handle_level REAL, pipe_kpa REAL, cylinder_kpa REAL, eq_res_kpa REAL, eq_res2_kpa REAL, "
-    "rpm_current REAL, other TEXT, extra TEXT);";
+    "rpm_current REAL, other TEXT, extra TEXT, PRIMARY KEY (trip_id, seq)) WITHOUT ROWID;";
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::int64_t rows = 1000000;
+  int runs = 3;
   bool json = false;
   std::string keep;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--rows" && i + 1 < argc)
       rows = std::atoll(argv[++i]);
+    else if (a == "--runs" && i + 1 < argc)
+      runs = std::max(1, std::atoi(argv[++i]));
     else if (a == "--json")
       json = true;
     else if (a == "--keep" && i + 1 < argc)
       keep = argv[++i];
     else {
-      std::cerr << "usage: ingest_bench [--rows N] [--json] [--keep DIR]\n";
+      std::cerr << "usage: ingest_bench [--rows N] [--runs R] [--json] [--keep DIR]\n";
       return 2;
     }
   }
@@ -90,35 +123,45 @@ int main(int argc, char** argv) {
   fs::create_directories(dir);
   const fs::path exp = dir / "trip.csv", db = dir / "bench.db", plain = dir / "plain.csv",
                  pdb = dir / "plain.db", script = dir / "import.sql", db2 = dir / "split.db";
-  for (const auto& p : {db, pdb, db2}) {
-    fs::remove(p);
-    fs::remove(p.string() + "-wal");
-    fs::remove(p.string() + "-shm");
-  }
+  for (const auto& p : {db, pdb, db2}) remove_db(p);
+  const std::string load_before = loadavg();
   ltd::ingest::SynthOptions so;
   so.rows = rows;
   const std::string bytes = ltd::ingest::synth_lkj_csv(so);
   std::ofstream(exp, std::ios::binary)
       .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 
-  // 2. ltdscore ingest, the whole process.
-  double ingest_cpu = 0, import_cpu = 0;
-  const double ingest_s = timed_system(
-      std::string(LTDSCORE_BIN) + " ingest -q " + q(exp) + " --db " + q(db) + " >/dev/null",
-      &ingest_cpu);
-
-  // 3. sqlite3 .import of the same rows as plain CSV.
-  timed_system("sqlite3 -csv " + q(db) + " 'SELECT * FROM records ORDER BY trip_id, seq' > " +
-               q(plain));
-  std::ofstream(script) << kPlainTable << "\n.mode csv\n.import " << plain.string() << " records\n";
-  const double import_s = timed_system("sqlite3 " + q(pdb) + " < " + q(script), &import_cpu);
+  // 2 and 3, alternating: ltdscore ingest (the whole process) and sqlite3
+  // .import of the same rows as plain CSV (exported once, after the first ingest).
+  const std::string ingest_cmd =
+      std::string(LTDSCORE_BIN) + " ingest -q " + q(exp) + " --db " + q(db) + " >/dev/null";
+  const std::string import_cmd = "sqlite3 " + q(pdb) + " < " + q(script);
+  std::vector<double> ingest_runs, import_runs, ingest_cpus, import_cpus;
   std::int64_t imported = 0;
-  {
-    ltd::store::Connection c(pdb.string());
+  timed_system("sync");  // the export just written is not the first run's I/O
+  for (int run = 0; run < runs; ++run) {
+    remove_db(db);
+    double cpu = 0;
+    ingest_runs.push_back(timed_system(ingest_cmd, &cpu));
+    ingest_cpus.push_back(cpu);
+    if (run == 0) {
+      timed_system("sqlite3 -csv " + q(db) + " 'SELECT * FROM records ORDER BY trip_id, seq' > " +
+                   q(plain));
+      std::ofstream(script) << kPlainTable << "\n.mode csv\n.import " << plain.string()
+                            << " records\n";
+    }
+    remove_db(pdb);
+    timed_system("sync");  // the previous run's dirty pages are not this run's I/O
+    import_runs.push_back(timed_system(import_cmd, &cpu));
+    import_cpus.push_back(cpu);
+    ltd::store::Connection c(pdb.string(), /*read_only=*/true);
     auto st = c.prepare("SELECT count(*) FROM records");
     st.step();
     imported = st.int64(0);
+    timed_system("sync");
   }
+  const double ingest_s = median(ingest_runs), import_s = median(import_runs);
+  const double ingest_cpu = median(ingest_cpus), import_cpu = median(import_cpus);
 
   // 4. In-process split.
   double split_total = 0;
@@ -135,6 +178,7 @@ int main(int argc, char** argv) {
     }
   }
 
+  const std::string load_after = loadavg();
   const double ingest_rps = rows / ingest_s, import_rps = imported / import_s;
   const double ratio = ingest_rps / import_rps;
   const double ratio_cpu =
@@ -142,6 +186,11 @@ int main(int argc, char** argv) {
   const auto bytes_mb = static_cast<double>(bytes.size()) / 1e6;
   if (json) {
     std::cout << nlohmann::json{{"rows", rows},
+                                {"runs", runs},
+                                {"ltdscore_ingest_runs_s", ingest_runs},
+                                {"sqlite3_import_runs_s", import_runs},
+                                {"loadavg_before", load_before},
+                                {"loadavg_after", load_after},
                                 {"export_mb", bytes_mb},
                                 {"ltdscore_ingest_s", ingest_s},
                                 {"ltdscore_ingest_rows_per_s", ingest_rps},
@@ -161,12 +210,20 @@ int main(int argc, char** argv) {
                      .dump()
               << "\n";
   } else {
-    std::printf("rows %lld, export %.1f MB\n", static_cast<long long>(rows), bytes_mb);
-    std::printf("ltdscore ingest : %8.3f s  %10.0f rows/s\n", ingest_s, ingest_rps);
-    std::printf("sqlite3 .import : %8.3f s  %10.0f rows/s  (%lld rows)\n", import_s, import_rps,
-                static_cast<long long>(imported));
-    std::printf("ratio (wall)    : %8.2f\n", ratio);
-    std::printf("cpu (user+sys)  : ltdscore %.3f s, sqlite3 %.3f s, ratio %.2f\n", ingest_cpu,
+    std::printf("rows %lld, export %.1f MB, %d runs each (load avg %s before, %s after)\n",
+                static_cast<long long>(rows), bytes_mb, runs, load_before.c_str(),
+                load_after.c_str());
+    for (int i = 0; i < runs; ++i)
+      std::printf("run %d           : ingest %7.3f s %9.0f rows/s | .import %7.3f s %9.0f rows/s | "
+                  "ratio %.2f\n",
+                  i + 1, ingest_runs[i], rows / ingest_runs[i], import_runs[i],
+                  imported / import_runs[i],
+                  (rows / ingest_runs[i]) / (imported / import_runs[i]));
+    std::printf("ltdscore ingest : %8.3f s  %10.0f rows/s  (median)\n", ingest_s, ingest_rps);
+    std::printf("sqlite3 .import : %8.3f s  %10.0f rows/s  (median, %lld rows)\n", import_s,
+                import_rps, static_cast<long long>(imported));
+    std::printf("ratio (wall)    : %8.2f  (median ingest rows/s / median .import rows/s)\n", ratio);
+    std::printf("cpu (user+sys)  : ltdscore %.3f s, sqlite3 %.3f s, ratio %.2f (medians)\n", ingest_cpu,
                 import_cpu, ratio_cpu);
     std::printf(
         "in-process split: total %.3f s = sha256 %.3f + parse %.3f + insert %.3f + "

@@ -6,7 +6,9 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
+#include <utility>
 
+#include "ingest/csv.h"
 #include "ingest/lkj_record.h"
 
 namespace ltd::ingest {
@@ -23,10 +25,62 @@ std::string hex_byte(unsigned char c) {
   return std::string("0x") + digits[c >> 4] + digits[c & 15];
 }
 
+// The table cell holding byte `offset` of the raw export: 1-based column and its
+// header name (when the header is valid UTF-8), or column 0 when the byte is in the
+// preamble or the header line. Works on the raw bytes: ',', tab, '"', '=', '#' and
+// '\n' are single bytes in UTF-8 and never GB18030 trail bytes.
+std::pair<std::int64_t, std::string> cell_of_byte(std::string_view bytes, std::size_t offset) {
+  std::size_t pos = bytes.substr(0, 3) == kBom ? 3 : 0;
+  while (pos < bytes.size()) {  // preamble lines, as read_preamble (lkj_parser.cpp)
+    std::size_t eol = bytes.find('\n', pos);
+    if (eol == std::string_view::npos) eol = bytes.size();
+    const std::string_view l = trim_ws(bytes.substr(pos, eol - pos));
+    const std::size_t eq = l.find('=');
+    const bool kv = eq != std::string_view::npos && eq > 0 &&
+                    l.substr(0, eq).find_first_of(",\t\"") == std::string_view::npos;
+    if (!l.empty() && !kv && l.front() != '#') break;
+    pos = eol + 1;
+  }
+  std::size_t header_end = bytes.find('\n', pos);
+  if (header_end == std::string_view::npos) header_end = bytes.size();
+  if (offset <= header_end) return {0, ""};
+  const std::string_view header = bytes.substr(pos, header_end - pos);
+  const char sep = detect_separator(header);
+  if (sep == 0) return {0, ""};
+  std::int64_t field = 0;
+  bool quoted = false;
+  for (std::size_t i = header_end + 1; i < offset; ++i) {
+    const char c = bytes[i];
+    if (c == '"') {
+      quoted = !quoted;
+    } else if (!quoted && c == sep) {
+      ++field;
+    } else if (!quoted && c == '\n') {
+      field = 0;
+    }
+  }
+  std::string name;
+  std::int64_t k = 0;
+  std::size_t b = 0;
+  for (std::size_t i = 0; i <= header.size(); ++i) {
+    if (i == header.size() || header[i] == sep) {
+      if (k++ == field) {
+        std::string_view n = trim_ws(header.substr(b, i - b));
+        if (n.size() >= 2 && n.front() == '"' && n.back() == '"') n = n.substr(1, n.size() - 2);
+        if (find_invalid_utf8(n) == std::string_view::npos) name = std::string(n);
+        break;
+      }
+      b = i + 1;
+    }
+  }
+  return {field + 1, name};
+}
+
 [[noreturn]] void fail_at(const std::string& file, std::string_view bytes, std::size_t offset,
                           const std::string& what) {
   const auto c = static_cast<unsigned char>(bytes[offset]);
-  throw ParseError(file, line_of(bytes, offset), 0, "",
+  auto [column, name] = cell_of_byte(bytes, offset);
+  throw ParseError(file, line_of(bytes, offset), column, std::move(name),
                    what + " (byte " + hex_byte(c) + " at offset " + std::to_string(offset) + ")");
 }
 
@@ -119,9 +173,10 @@ DecodedText decode_export(std::string_view bytes, std::string_view option,
     fail_at(file, bytes, off, "binary data: NUL byte, not a text export");
   }
   DecodedText d;
+  std::size_t bad_utf8 = std::string_view::npos;
   if (option != "gbk" && option != "gb18030") {
     const bool bom = bytes.substr(0, 3) == kBom;
-    const std::size_t bad = find_invalid_utf8(bytes);
+    const std::size_t bad = bad_utf8 = find_invalid_utf8(bytes);
     if (bad == std::string_view::npos) {
       d.encoding = bom ? "utf-8-bom" : "utf-8";
       d.skip = bom ? 3 : 0;
@@ -132,6 +187,9 @@ DecodedText decode_export(std::string_view bytes, std::string_view option,
   std::size_t bad = 0;
   if (!gb18030_to_utf8(bytes, &d.storage, &bad)) {
     if (bad >= bytes.size()) bad = bytes.size() - 1;
+    // Neither: blame the encoding that read further (a UTF-8 export with one bad
+    // byte fails GB18030 wherever its multi-byte text stops pairing up).
+    if (bad_utf8 != std::string_view::npos && bad_utf8 > bad) bad = bad_utf8;
     fail_at(file, bytes, bad,
             option == "auto" ? "neither valid UTF-8 nor GB18030 text" : "invalid GB18030/GBK");
   }

@@ -67,14 +67,27 @@ TEST(ParserEncoding, ForcedGbkOnAsciiIsFine) {
 }
 
 TEST(ParserEncoding, BinaryGarbageRejected) {
-  expect_error(kHead + "08:00:00,开车,0,600\n" + std::string("\x01\x02\x00\x03", 4), 3, 0, "",
+  // A bad byte in a record names its cell (column and, when the header is UTF-8,
+  // the column name); in the preamble or header it is column 0.
+  expect_error(kHead + "08:00:00,开车,0,600\n" + std::string("\x01\x02\x00\x03", 4), 3, 1, "时间",
                "NUL byte");
   // 0xFF is invalid in UTF-8 and in GB18030.
-  expect_error(kHead + "08:00:00,\xFF\xFF\xFF,0,600\n", 2, 0, "",
+  expect_error(kHead + "08:00:00,\xFF\xFF\xFF,0,600\n", 2, 2, "事件",
                "neither valid UTF-8 nor GB18030");
-  // Truncated GBK sequence at the end.
-  expect_error(to_gb18030(kHead + "08:00:00,开车,0,600\n") + "\xB9", 3, 0, "",
+  expect_error("时间,事\xFF件,速度,管压\n08:00:00,a,0,600\n", 1, 0, "",
                "neither valid UTF-8 nor GB18030");
+  expect_error("车次=35\xFF\n" + kHead + "08:00:00,a,0,600\n", 1, 0, "",
+               "neither valid UTF-8 nor GB18030");
+  // Truncated GBK sequence at the end (a GBK header has no UTF-8 name to give).
+  expect_error(to_gb18030(kHead + "08:00:00,开车,0,600\n") + "\xB9", 3, 1, "",
+               "neither valid UTF-8 nor GB18030");
+  // Inside a quoted field spanning lines: the record's column, the byte's line.
+  expect_error(kHead + "08:00:00,\"开\n车\xFF\",0,600\n", 3, 2, "事件",
+               "neither valid UTF-8 nor GB18030");
+  // A UTF-8 export with one bad byte late in the file: the bad byte is blamed, not
+  // where its Chinese text happens to stop pairing up as GB18030.
+  expect_error(kHead + "08:00:00,开车,0,600\n08:00:01,开车,\xFF,600\n", 3, 3, "速度",
+               "byte 0xFF");
 }
 
 TEST(ParserEncoding, UnknownOptionRejected) {
@@ -504,6 +517,21 @@ TEST(ParserEvents, CodesInHexAndDecimal) {
   EXPECT_EQ(f.rows[5].event_name, "自定义事件");
   EXPECT_EQ(f.rows[5].event_code, std::nullopt);
   EXPECT_EQ(known_event_name(*f.rows[1].event_code), "管压变化");
+}
+
+TEST(ParserEvents, KnownNamesGetTheirVendorCode) {
+  // lkj-records.md: vendor codes exist for these names (0xDC 常用制动, ...); a row
+  // written by name carries the same code as one written as a code.
+  const ParsedFile f = parse(kRowsHeader +
+                             "08:00:00,常用制动,0,\n08:00:01,紧急制动,0,\n08:00:02,过信号机,0,\n"
+                             "08:00:03,定量记录,0,\n08:00:04,0xDC,0,\n");
+  ASSERT_EQ(f.rows.size(), 5u);
+  EXPECT_EQ(f.rows[0].event_name, "常用制动");
+  EXPECT_EQ(f.rows[0].event_code, 0xDC);
+  EXPECT_EQ(f.rows[1].event_code, 0xDB);
+  EXPECT_EQ(f.rows[2].event_code, 0xCE);
+  EXPECT_EQ(f.rows[3].event_code, std::nullopt);  // no known code
+  EXPECT_EQ(f.rows[4].event_code, f.rows[0].event_code);
 }
 
 TEST(ParserEvents, KnownCodeTable) {

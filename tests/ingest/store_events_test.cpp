@@ -105,6 +105,38 @@ TEST(StoreEvents, ForeignKeysAreEnforced) {
                store::SqliteError);
 }
 
+TEST(StoreEvents, RecordChecksRefuseTheSameValuesWithoutPerRowBtrees) {
+  // Migration 0005 rewrote direction / mode's IN lists; same values refused.
+  Store s(":memory:");
+  store_parsed(s, testutil::sample_parsed(3), "t.csv", kSha, 10);
+  int seq = 100;
+  auto insert = [&](const std::string& cols, const std::string& vals) {
+    s.db().exec("INSERT INTO records (trip_id, seq, line, time_ms, event_name" + cols +
+                ") VALUES (1, " + std::to_string(seq++) + ", 1, 0, 'x'" + vals + ")");
+  };
+  for (const char* bad : {"2", "-2", "5"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(insert(", direction", std::string(", ") + bad), store::SqliteError);
+  }
+  for (const char* bad : {"'Idle'", "'x'", "''"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(insert(", mode", std::string(", ") + bad), store::SqliteError);
+  }
+  EXPECT_THROW(insert(", neutral", ", 2"), store::SqliteError);
+  insert(", direction, mode, neutral", ", -1, 'brake', 1");
+  s.db().exec("INSERT INTO records (trip_id, seq, line, time_ms, event_name, direction, mode) "
+              "VALUES (1, 201, 1, 0, 'x', 0, 'idle'), (1, 202, 1, 0, 'x', 1, 'traction'), "
+              "(1, 203, 1, 0, 'x', NULL, NULL)");
+  EXPECT_EQ(testutil::count(s.db(), "records"), 3 + 4);
+  // No ephemeral table is built per row any more.
+  store::Statement plan = s.db().prepare(
+      "EXPLAIN INSERT INTO records (trip_id, seq, line, time_ms, event_name, direction, mode) "
+      "VALUES (1, 300, 1, 0, 'x', ?1, ?2)");
+  int ephemeral = 0;
+  while (plan.step()) ephemeral += plan.text(1) == "OpenEphemeral";
+  EXPECT_EQ(ephemeral, 0);
+}
+
 TEST(StoreEvents, ConstraintViolationIsARejectionAtTheRowAndWritesNothing) {
   Store s(":memory:");
   auto f = testutil::sample_parsed(5);

@@ -67,6 +67,70 @@ TEST(StorePipeline, FixtureVariantsStoreIdenticalContent) {
             "4\n");
 }
 
+TEST(StorePipeline, StreamedIngestStoresWhatParseLkjParses) {
+  // ingest_bytes streams rows from the parser into the store; store_parsed takes
+  // parse_lkj's RecordRows: both must store the same content (quoted cells, extra
+  // columns, both encodings, split 工况 included).
+  for (const char* v : kVariants) {
+    SCOPED_TRACE(v);
+    const std::string bytes = testutil::read_all(kFixtures / v);
+    Store a(":memory:"), b(":memory:");
+    auto ra = ingest::ingest_bytes(a, bytes, v);
+    ASSERT_EQ(ra.status, IngestStatus::kIngested) << ra.error;
+    ingest::ParseOptions po;
+    po.file_name = v;
+    auto rb = ingest::store_parsed(b, ingest::parse_lkj(bytes, po), v, ra.sha256,
+                                   static_cast<std::int64_t>(bytes.size()));
+    EXPECT_EQ(ra.rows, rb.rows);
+    EXPECT_EQ(trip_content(a.db(), *ra.trip_id), trip_content(b.db(), *rb.trip_id));
+    EXPECT_EQ(testutil::dump(a.db(), "SELECT name, size, encoding, separator, km_unit, columns "
+                                     "FROM files"),
+              testutil::dump(b.db(), "SELECT name, size, encoding, separator, km_unit, columns "
+                                     "FROM files"));
+    EXPECT_EQ(testutil::dump(a.db(), "PRAGMA foreign_keys"), "1\n");  // restored
+    EXPECT_EQ(testutil::dump(a.db(), "PRAGMA foreign_key_check"), "");
+  }
+}
+
+TEST(StorePipeline, KmUnitDecidedByLaterRowsIsAppliedToEveryRow) {
+  // §7: km when any value has a decimal point and all are below 10 000. The first
+  // km value alone can mislead the streaming ingest either way; the stored values
+  // must be those of the whole-file decision.
+  const std::string head = "时间,事件,速度,公里标\n";
+  struct Case {
+    std::string rows, unit, stored;
+  } cases[] = {
+      {"08:00:00,a,0,12\n08:00:01,a,0,12.5\n", "km", "12000.0\n12500.0\n"},
+      {"08:00:00,a,0,12.5\n08:00:01,a,0,12000.5\n", "m", "12.5\n12000.5\n"},
+      {"08:00:00,a,0,353.2\n08:00:01,a,0,353.25\n", "km", "353200.0\n353250.0\n"},
+      {"08:00:00,a,0,\n08:00:01,a,0,353200\n", "m", "∅\n353200.0\n"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.rows);
+    Store s(":memory:");
+    auto r = ingest::ingest_bytes(s, head + c.rows, "k.csv");
+    ASSERT_EQ(r.status, IngestStatus::kIngested) << r.error;
+    EXPECT_EQ(testutil::dump(s.db(), "SELECT km_unit FROM files"), c.unit + "\n");
+    EXPECT_EQ(testutil::dump(s.db(), "SELECT km_post_m FROM records ORDER BY seq"), c.stored);
+    EXPECT_EQ(testutil::count(s.db(), "files"), 1);
+    EXPECT_EQ(testutil::count(s.db(), "trips"), 1);
+  }
+}
+
+TEST(StorePipeline, RejectionRestoresForeignKeysAndWritesNothing) {
+  Store s(":memory:");
+  // Row 3 parses (-20 kPa is within the parser's -50..1200) but the store refuses
+  // it (0..1500): rejected at its line and column, nothing written.
+  auto r = ingest::ingest_bytes(
+      s, "时间,事件,速度,管压\n08:00:00,开车,0,600\n08:00:01,a,0,-20\n", "neg.csv");
+  ASSERT_EQ(r.status, IngestStatus::kRejected);
+  EXPECT_EQ(r.error.rfind("neg.csv:3:4: 管压: store refused row: ", 0), 0u) << r.error;
+  EXPECT_EQ(testutil::count(s.db(), "files"), 0);
+  EXPECT_EQ(testutil::count(s.db(), "trips"), 0);
+  EXPECT_EQ(testutil::count(s.db(), "records"), 0);
+  EXPECT_EQ(testutil::dump(s.db(), "PRAGMA foreign_keys"), "1\n");
+}
+
 TEST(StorePipeline, ReingestIsDuplicateAndChangesNothing) {
   testutil::TempDir dir;
   const std::string db = dir.file("s.db");
