@@ -47,6 +47,7 @@ std::vector<Case> all_cases() {
 }
 
 bool g_predictor_eval = true;
+double g_tolerance_n = 0.0;  // 0: SimOptions default
 
 double thread_cpu_s() {
   timespec ts{};
@@ -71,6 +72,7 @@ Run run_cyclic(const Case& c, const std::string& integrator, double dt, double d
   SimOptions o;
   o.integrator = integrator;
   o.dt_s = dt;
+  if (g_tolerance_n > 0.0) o.tolerance_n = g_tolerance_n;
   o.predictor_evaluation = g_predictor_eval;
   Simulator sim(setup, line, o, {kmh_to_ms(60.0), 20000.0});
   Run r;
@@ -116,6 +118,7 @@ std::vector<std::string> split(const std::string& s) {
 int main(int argc, char** argv) {
   bool as_json = false, accuracy = false;
   double duration = 0.0;  // 0 = per integrator default
+  double dt_override = 0.0;
   std::vector<std::string> cases = {"20kt", "100kt"}, integrators = {"newmark", "rk4"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -125,6 +128,10 @@ int main(int argc, char** argv) {
       g_predictor_eval = false;
     } else if (a == "--accuracy") {
       accuracy = true;
+    } else if (a == "--dt" && i + 1 < argc) {
+      dt_override = std::atof(argv[++i]);
+    } else if (a == "--tolerance" && i + 1 < argc) {
+      g_tolerance_n = std::atof(argv[++i]);
     } else if (a == "--duration" && i + 1 < argc) {
       duration = std::atof(argv[++i]);
     } else if (a == "--cases" && i + 1 < argc) {
@@ -134,7 +141,8 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: engine_bench [--json] [--duration S] [--cases 20kt,100kt] "
-                   "[--integrators newmark,rk4] [--accuracy] [--no-predictor-eval]\n");
+                   "[--integrators newmark,rk4] [--dt S] [--tolerance N] [--accuracy] "
+                   "[--no-predictor-eval]\n");
       return 2;
     }
   }
@@ -146,7 +154,7 @@ int main(int argc, char** argv) {
   for (const Case& c : all_cases()) {
     if (std::find(cases.begin(), cases.end(), c.name) == cases.end()) continue;
     for (const std::string& integ : integrators) {
-      const double dt = default_dt_s(integ);
+      const double dt = dt_override > 0.0 ? dt_override : default_dt_s(integ);
       const double dur = duration > 0.0 ? duration : (integ == "rk4" ? 60.0 : 200.0);
       const Run r = run_cyclic(c, integ, dt, dur);
       const std::size_t n =

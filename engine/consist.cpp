@@ -214,4 +214,33 @@ Consist equivalent_consist(const HeaderFacts& facts, const Catalogue& catalogue)
   return c;
 }
 
+Consist coarse_consist(const Consist& fine, int wagons_per_mass) {
+  if (wagons_per_mass < 1) throw std::invalid_argument("coarse_consist: wagons_per_mass must be >= 1");
+  Consist out;
+  out.loco_groups = fine.loco_groups;
+  out.end_of_train_device = fine.end_of_train_device;
+  const auto& v = fine.vehicles;
+  for (std::size_t i = 0; i < v.size();) {
+    const ConsistVehicle& first = v[i];
+    ConsistVehicle lump = first;
+    lump.drawbar_to_next = false;
+    std::size_t j = i + 1;
+    if (first.type->kind != VehicleKind::Locomotive) {
+      lump.count = first.count;
+      while (j < v.size() && lump.count < wagons_per_mass && v[j].type == first.type) {
+        lump.mass_kg += v[j].mass_kg;
+        lump.length_m += v[j].length_m;
+        lump.count += v[j].count;
+        ++j;
+      }
+    } else {
+      lump.drawbar_to_next = first.drawbar_to_next && j < v.size() &&
+                             v[j].type->kind == VehicleKind::Locomotive;
+    }
+    out.vehicles.push_back(lump);
+    i = j;
+  }
+  return out;
+}
+
 }  // namespace ltd::engine

@@ -20,6 +20,11 @@ struct ConsistVehicle {
   // True when this vehicle is joined to the next one by a drawbar inside a
   // 2- or 3-car unit (no slack, no draft gear), false for a coupler.
   bool drawbar_to_next = false;
+  // Number of identical vehicles this entry stands for: 1 in a real consist,
+  // K in a coarse consist (coarse_consist) where mass_kg and length_m are the
+  // totals of K vehicles and the brake (and traction) force is K times one
+  // vehicle's.
+  int count = 1;
 };
 
 struct Consist {
@@ -49,6 +54,14 @@ class FormationError : public std::runtime_error {
 // the offending term.
 Consist parse_formation(std::string_view formation, const Catalogue& catalogue,
                         const FormationOptions& options = {});
+
+// A coarse consist for fast whole-train studies (the reconstruction's
+// calibration): locomotives stay single; each run of consecutive wagons of one
+// type is lumped into masses of up to `wagons_per_mass` wagons (count = the
+// wagons lumped, mass and length their sums), joined by couplers. The total
+// mass, length and brake force are those of `fine`, the grade is sampled at
+// the lump centres; in-train forces are NOT those of the fine consist.
+Consist coarse_consist(const Consist& fine, int wagons_per_mass);
 
 // An equivalent consist from LKJ header facts when no formation is known:
 // gross tonnes (总重), cars (辆数), length units (计长, 1 unit = 11 m) and payload

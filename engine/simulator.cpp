@@ -79,6 +79,7 @@ struct Simulator::Impl final : ChainSystem {
   std::shared_ptr<const ConnectionSet> connections;  // model bound to this train
   std::vector<const VehicleType*> type;
   std::vector<VehicleResistance> resistance;  // per vehicle, law resolved
+  std::vector<double> multiplicity;            // ConsistVehicle::count
   std::vector<int> group;            // locomotive group, -1 otherwise
   std::vector<double> pos0_m;        // initial line position of each centre
   std::vector<double> group_delay_s; // per group, 0 for the master
@@ -99,6 +100,7 @@ struct Simulator::Impl final : ChainSystem {
   std::vector<std::size_t> q_head, q_count;
   EmpiricalAirBrake brake;
   std::size_t moving = 0;
+  bool settled_start = false;  // first loads: forces at their targets (InitialState levels)
   EnergyLedger ledger;  // work terms; kinetic / potential filled on demand
   double potential0_j = 0.0;
   mutable TrainState state;
@@ -164,14 +166,21 @@ struct Simulator::Impl final : ChainSystem {
       if (radius > 0.0) res += resistance[i].curve_n(radius);
       f_res[i] = res;
       const double p = have_cyl ? cyl[i] : 0.0;
-      f_air[i] = p > 0.0 ? shoe_brake_force_n(vt.brake, p, speed) * setup.brake_efficiency_scale
+      f_air[i] = p > 0.0 ? shoe_brake_force_n(vt.brake, p, speed) * setup.brake_efficiency_scale *
+                               multiplicity[i]
                          : 0.0;
       if (group[i] >= 0) {
         const std::size_t g = static_cast<std::size_t>(group[i]);
-        f_trac[i] = rate_limited(f_trac[i], traction_target_n(vt, level_traction[g], speed),
-                                 vt.force_rate_n_per_s, dt);
-        f_eb[i] = rate_limited(f_eb[i], electric_brake_target_n(vt, level_electric[g], speed),
-                               vt.force_rate_n_per_s, dt);
+        const double k = multiplicity[i];
+        const double trac = k * traction_target_n(vt, level_traction[g], speed);
+        const double eb = k * electric_brake_target_n(vt, level_electric[g], speed);
+        if (settled_start) {
+          f_trac[i] = trac;
+          f_eb[i] = eb;
+        } else {
+          f_trac[i] = rate_limited(f_trac[i], trac, k * vt.force_rate_n_per_s, dt);
+          f_eb[i] = rate_limited(f_eb[i], eb, k * vt.force_rate_n_per_s, dt);
+        }
       }
       drive_n[i] = fg + f_trac[i];
       friction_cap_n[i] = f_res[i] + f_air[i] + f_eb[i];
@@ -290,6 +299,8 @@ Simulator::Simulator(const TrainSetup& setup, const LineProfile& line, const Sim
     if (!(cv.mass_kg > 0.0)) throw std::invalid_argument("simulator: vehicle mass must be > 0");
     s.type[i] = cv.type;
     s.resistance.emplace_back(cv.type->resistance, cv.mass_kg);
+    if (cv.count < 1) throw std::invalid_argument("simulator: vehicle count must be >= 1");
+    s.multiplicity.push_back(static_cast<double>(cv.count));
     s.group[i] = cv.type->kind == VehicleKind::Locomotive ? cv.loco_group : -1;
     if (s.group[i] >= 0) groups = std::max(groups, s.group[i] + 1);
     s.mass_kg[i] = cv.mass_kg;
@@ -332,8 +343,13 @@ Simulator::Simulator(const TrainSetup& setup, const LineProfile& line, const Sim
     if (!(delay >= 0.0)) throw std::invalid_argument("simulator: locotrol delay must be >= 0");
     s.group_delay_s[g] = delay;
   }
-  s.level_traction.assign(static_cast<std::size_t>(groups), 0.0);
-  s.level_electric.assign(static_cast<std::size_t>(groups), 0.0);
+  if (!(initial.traction_level >= 0.0 && initial.traction_level <= 1.0) ||
+      !(initial.electric_brake_level >= 0.0 && initial.electric_brake_level <= 1.0) ||
+      (initial.traction_level > 0.0 && initial.electric_brake_level > 0.0))
+    throw std::invalid_argument(
+        "simulator: initial traction / electric-brake levels must be in [0, 1], not both > 0");
+  s.level_traction.assign(static_cast<std::size_t>(groups), initial.traction_level);
+  s.level_electric.assign(static_cast<std::size_t>(groups), initial.electric_brake_level);
   s.queue.assign(static_cast<std::size_t>(groups) * kQueueCapacity, LevelCommand{});
   s.q_head.assign(static_cast<std::size_t>(groups), 0);
   s.q_count.assign(static_cast<std::size_t>(groups), 0);
@@ -365,7 +381,9 @@ Simulator::Simulator(const TrainSetup& setup, const LineProfile& line, const Sim
   st.coupler_dx_m.assign(n - 1, 0.0);
 
   s.integrator = IntegratorHolder(make_integrator(options, n));
+  s.settled_start = true;
   s.prepare_loads();
+  s.settled_start = false;
   s.integrator->initialise(s);
   s.start_ledger();
 }
@@ -390,6 +408,17 @@ void Simulator::set_electric_brake_level(double level) {
 }
 
 void Simulator::brake(const BrakeCommand& cmd) { impl_->brake.command(impl_->time(), cmd); }
+
+void Simulator::set_brake_efficiency_scale(double scale) {
+  if (!(scale >= 0.0) || !std::isfinite(scale))
+    throw std::invalid_argument("set_brake_efficiency_scale: scale must be >= 0");
+  impl_->setup.brake_efficiency_scale = scale;
+}
+
+double Simulator::vehicle_speed_ms(std::size_t i) const { return impl_->v_ms.at(i); }
+double Simulator::vehicle_position_m(std::size_t i) const {
+  return impl_->pos0_m.at(i) + impl_->u_m.at(i);
+}
 
 void Simulator::step() {
   Impl& s = *impl_;

@@ -53,6 +53,11 @@ struct SimOptions {
 struct InitialState {
   double speed_ms = 0.0;
   double head_position_m = 0.0;  // line position of the head vehicle's front
+  // Master levels already in force at t = 0, on every locomotive group, with
+  // the forces at their steady values (no ramp from zero): a start in the
+  // middle of a trip. At most one of the two is > 0.
+  double traction_level = 0.0;
+  double electric_brake_level = 0.0;
 };
 
 // State of every vehicle, struct of arrays (index 0 = head). Connection k joins
@@ -92,6 +97,9 @@ class Simulator {
   void set_traction_level(double level);        // 0–1, cancels electric braking
   void set_electric_brake_level(double level);  // 0–1, cancels traction
   void brake(const BrakeCommand& cmd);
+  // Scale of the shoe brake force from now on (initially the setup's
+  // brake_efficiency_scale): the reconstruction's per-application calibration.
+  void set_brake_efficiency_scale(double scale);
 
   void step();                  // advance one dt
   void advance_to(double t_s);  // steps until time_s() >= t_s
@@ -105,6 +113,9 @@ class Simulator {
   // Coupler forces at the current time (size n-1, N, tension positive), without
   // refreshing the whole TrainState.
   std::span<const double> coupler_force_n() const;
+  // Speed and line position of the centre of vehicle i, without refreshing state().
+  double vehicle_speed_ms(std::size_t i) const;
+  double vehicle_position_m(std::size_t i) const;
   const EmpiricalAirBrake& air_brake() const;
   // Cumulative solver counters (steps, connection sweeps, Newton iterations,
   // steps that hit max_iterations).

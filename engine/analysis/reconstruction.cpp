@@ -18,150 +18,253 @@ struct Span {
   double t0 = 0.0, t1 = 0.0;
 };
 
-struct RunResult {
-  double sq_sum = 0.0, abs_sum = 0.0, abs_max = 0.0;
+// Speed errors (sim − record, km/h) at recorded rows.
+struct ErrorSum {
+  double sq = 0.0, abs = 0.0, max = 0.0;
   int rows = 0;
-  double end_position_error_m = kNaN;
-  CouplerPeak tensile, compressive;
-  double traction_j = 0.0, eb_j = 0.0;
-  double sim_t_enter = kNaN, sim_t_exit = kNaN;
+  void add(double e) {
+    sq += e * e;
+    abs += std::abs(e);
+    max = std::max(max, std::abs(e));
+    ++rows;
+  }
+  double mean() const { return rows ? abs / rows : kNaN; }
 };
 
-// Drives one simulation over [span.t0, span.t1] (trip time) with the recorded
-// controls. Rows with `compare(row)` are compared; extremes and energy are
-// collected over [t_enter, t_exit] when `track`.
-template <class Compare>
-RunResult run_span(const ControlTimeline& tl, const KmPostFrame& frame,
-                   const engine::TrainSetup& setup, const engine::LineProfile& line,
-                   const engine::SimOptions& so, Span span, Compare compare, bool track,
-                   double t_enter, double t_exit, double a_pos, double exit_pos) {
-  RunResult r;
-  const double t0 = span.t0;
+// The speed the record stands for at sample i: the recorded value, less half
+// a km/h in the direction of the change at a 速度变化 row (timeline.h).
+double recorded_speed(const ControlTimeline& tl, std::size_t i) {
+  const Sample& s = tl.samples[i];
+  if (!s.speed_event || i == 0) return s.speed_kmh;
+  const double prev = tl.samples[i - 1].speed_kmh;
+  if (s.speed_kmh > prev) return s.speed_kmh - 0.5;
+  if (s.speed_kmh < prev) return s.speed_kmh - (-0.5);
+  return s.speed_kmh;
+}
+
+engine::InitialState initial_state(const ControlTimeline& tl, const KmPostFrame& frame,
+                                   double t0) {
   engine::InitialState init;
   init.speed_ms = engine::kmh_to_ms(tl.speed_at(t0));
   init.head_position_m = frame.to_position_m(tl.km_post_at(t0));
-  engine::Simulator sim(setup, line, so, init);
-  const auto& veh = setup.consist.vehicles;
-  const double head_half = veh.empty() ? 0.0 : 0.5 * veh[0].length_m;
-
-  // Controls in force at t0.
-  if (const double tr = tl.traction_level_at(t0); tr > 0.0) sim.set_traction_level(tr);
-  if (const double eb = tl.eb_level_at(t0); eb > 0.0) sim.set_electric_brake_level(eb);
-  for (const auto& a : tl.applications) {
-    if (a.t_s > t0 || (a.released && a.release_t_s <= t0)) continue;
-    if (a.emergency) {
-      sim.brake({BrakeCommand::Kind::Emergency, 0.0});
-    } else {
-      double red = 0.0;
-      for (const auto& s : a.steps) {
-        if (s.t_s <= t0) red = s.reduction_kpa;
-      }
-      if (red > 0.0) sim.brake({BrakeCommand::Kind::Service, red});
-    }
-  }
-  std::size_t ev = 0;
-  while (ev < tl.events.size() && tl.events[ev].t_s <= t0) ++ev;
-  std::size_t row = tl.sample_at(t0);
-  while (row < tl.samples.size() && tl.samples[row].t_s < t0) ++row;
-
-  const double dt = so.dt_s;
-  const int head_every = std::max(1, static_cast<int>(std::lround(0.1 / dt)));
-  bool energy_started = false;
-  engine::EnergyLedger e0;
-  double prev_head = init.head_position_m, prev_t = t0;
-  long long step = 0;
-  auto head_cross = [&](double now, double head) {
-    if (std::isnan(r.sim_t_enter) && prev_head < a_pos && head >= a_pos) {
-      r.sim_t_enter = prev_t + (now - prev_t) * (a_pos - prev_head) / (head - prev_head);
-    }
-    if (std::isnan(r.sim_t_exit) && prev_head < exit_pos && head >= exit_pos) {
-      r.sim_t_exit = prev_t + (now - prev_t) * (exit_pos - prev_head) / (head - prev_head);
-    }
-    prev_head = head;
-    prev_t = now;
-  };
-  for (;;) {
-    const double now = t0 + sim.time_s();
-    while (ev < tl.events.size() && tl.events[ev].t_s <= now + 1e-9) {
-      const ControlEvent& e = tl.events[ev++];
-      switch (e.kind) {
-        case ControlKind::Traction: sim.set_traction_level(e.value); break;
-        case ControlKind::ElectricBrake: sim.set_electric_brake_level(e.value); break;
-        case ControlKind::Idle: sim.set_traction_level(0.0); break;
-        case ControlKind::Service: sim.brake({BrakeCommand::Kind::Service, e.value}); break;
-        case ControlKind::Release: sim.brake({BrakeCommand::Kind::Release, 0.0}); break;
-        case ControlKind::Emergency: sim.brake({BrakeCommand::Kind::Emergency, 0.0}); break;
-      }
-    }
-    while (row < tl.samples.size() && tl.samples[row].t_s <= now + 1e-9) {
-      if (compare(row)) {
-        const double v = engine::ms_to_kmh(sim.state().speed_ms[0]);
-        const double err = std::abs(v - tl.samples[row].speed_kmh);
-        r.sq_sum += err * err;
-        r.abs_sum += err;
-        r.abs_max = std::max(r.abs_max, err);
-        ++r.rows;
-      }
-      ++row;
-    }
-    if (track && !energy_started && now >= t_enter) {
-      e0 = sim.energy();
-      energy_started = true;
-    }
-    if (now >= span.t1 - 1e-9) break;
-    sim.step();
-    ++step;
-    const double t_after = t0 + sim.time_s();
-    if (track && t_after >= t_enter && t_after <= t_exit) {
-      const auto f = sim.coupler_force_n();
-      for (std::size_t k = 0; k < f.size(); ++k) {
-        if (f[k] > r.tensile.force_kn * 1e3 || f[k] < r.compressive.force_kn * 1e3) {
-          const bool tensile = f[k] > 0.0;
-          CouplerPeak& p = tensile ? r.tensile : r.compressive;
-          p.force_kn = engine::n_to_kn(f[k]);
-          p.coupler = static_cast<int>(k) + 1;
-          p.t_s = t_after;
-          const double pos = sim.state().position_m[k] - 0.5 * veh[k].length_m;
-          p.km_post_m = frame.to_km_post_m(pos);
-        }
-      }
-    }
-    if (track && step % head_every == 0) {
-      head_cross(t_after, sim.state().position_m[0] + head_half);
-    }
-    if (track && energy_started && t_after <= t_exit + 0.5 * dt) {
-      const auto& e1 = sim.energy();
-      r.traction_j = e1.traction_work_j - e0.traction_work_j;
-      r.eb_j = e1.electric_brake_work_j - e0.electric_brake_work_j;
-    }
-  }
-  const double head = sim.state().position_m[0] + head_half;
-  r.end_position_error_m = head - frame.to_position_m(tl.km_post_at(span.t1));
-  return r;
+  // The levels in force at t0, with their forces settled (the train has been
+  // running like this; a ramp from zero would be a transient of our own).
+  init.traction_level = tl.traction_level_at(t0);
+  if (init.traction_level <= 0.0) init.electric_brake_level = tl.eb_level_at(t0);
+  return init;
 }
 
-// Intervals of [t0, t1] with no application applied and no release within
-// `settle` seconds, cut to `max_s`, at most `max_n`, each at least 20 s.
-std::vector<Span> free_stretches(const ControlTimeline& tl, double t0, double t1,
-                                 const ReconstructionOptions& o) {
-  std::vector<Span> busy;
-  for (const auto& a : tl.applications) {
-    const double end = a.released ? a.release_t_s + o.release_settle_s : 1e300;
-    busy.push_back({a.t_s, end});
+// A simulation driven by the recorded controls from the recorded state at t0.
+// Copyable: a copy is a snapshot (the calibration restarts windows from one).
+class Replay {
+ public:
+  Replay(const ControlTimeline& tl, const KmPostFrame& frame, const engine::TrainSetup& setup,
+         const engine::LineProfile& line, const engine::SimOptions& so, double t0)
+      : tl_(&tl), t0_(t0), sim_(setup, line, so, initial_state(tl, frame, t0)) {
+    head_half_ = 0.5 * setup.consist.vehicles.front().length_m;
+    // Air brake applications in force at t0 (the levels are in the initial state).
+    for (const auto& a : tl.applications) {
+      if (a.t_s > t0 || (a.released && a.release_t_s <= t0)) continue;
+      if (a.emergency) {
+        sim_.brake({BrakeCommand::Kind::Emergency, 0.0});
+      } else {
+        double red = 0.0;
+        for (const auto& st : a.steps) {
+          if (st.t_s <= t0) red = st.reduction_kpa;
+        }
+        if (red > 0.0) sim_.brake({BrakeCommand::Kind::Service, red});
+      }
+    }
+    while (ev_ < tl.events.size() && tl.events[ev_].t_s <= t0) ++ev_;
+    row_ = tl.sample_at(t0);
+    while (row_ < tl.samples.size() && tl.samples[row_].t_s < t0) ++row_;
   }
-  std::vector<Span> out;
-  double t = t0;
-  for (const auto& b : busy) {
-    if (b.t1 <= t) continue;
-    if (b.t0 >= t1) break;
-    if (b.t0 - t >= 20.0) out.push_back({t, std::min(b.t0, t + o.stretch_max_s)});
-    t = std::max(t, b.t1);
-    if (static_cast<int>(out.size()) >= o.max_stretches) return out;
+
+  double now() const { return t0_ + sim_.time_s(); }
+  engine::Simulator& sim() { return sim_; }
+  const engine::Simulator& sim() const { return sim_; }
+  double head_position_m() const { return sim_.vehicle_position_m(0) + head_half_; }
+
+  // Advances to trip time t_end: at each time, the controls due are applied and
+  // the rows due are reported as row(index, simulated head speed km/h); then,
+  // unless now >= t_end, one step is taken and after(trip time) called.
+  template <class Row, class After>
+  void run_to(double t_end, Row&& row, After&& after) {
+    const auto& events = tl_->events;
+    const auto& samples = tl_->samples;
+    for (;;) {
+      const double t = now();
+      while (ev_ < events.size() && events[ev_].t_s <= t + 1e-9) {
+        const ControlEvent& e = events[ev_++];
+        switch (e.kind) {
+          case ControlKind::Traction: sim_.set_traction_level(e.value); break;
+          case ControlKind::ElectricBrake: sim_.set_electric_brake_level(e.value); break;
+          case ControlKind::Idle: sim_.set_traction_level(0.0); break;
+          case ControlKind::Service: sim_.brake({BrakeCommand::Kind::Service, e.value}); break;
+          case ControlKind::Release: sim_.brake({BrakeCommand::Kind::Release, 0.0}); break;
+          case ControlKind::Emergency: sim_.brake({BrakeCommand::Kind::Emergency, 0.0}); break;
+        }
+      }
+      while (row_ < samples.size() && samples[row_].t_s <= t + 1e-9) {
+        row(row_, engine::ms_to_kmh(sim_.vehicle_speed_ms(0)));
+        ++row_;
+      }
+      if (t >= t_end - 1e-9) break;
+      sim_.step();
+      after(now());
+    }
   }
-  if (t1 - t >= 20.0 && static_cast<int>(out.size()) < o.max_stretches) {
-    out.push_back({t, std::min(t1, t + o.stretch_max_s)});
+  // Signed speed errors of the rows passed on the way to t_end.
+  std::vector<double> errors_to(double t_end) {
+    std::vector<double> e;
+    run_to(
+        t_end, [&](std::size_t i, double v) { e.push_back(v - recorded_speed(*tl_, i)); },
+        [](double) {});
+    return e;
   }
+  void run_to(double t_end, ErrorSum& err) {
+    run_to(
+        t_end, [&](std::size_t i, double v) { err.add(v - recorded_speed(*tl_, i)); },
+        [](double) {});
+  }
+
+ private:
+  const ControlTimeline* tl_;
+  double t0_;
+  engine::Simulator sim_;
+  std::size_t ev_ = 0, row_ = 0;
+  double head_half_ = 0.0;
+};
+
+// Linearised least squares of one scale: errors e0 at the current value and
+// e1 at value + delta; returns the step x (in units of delta) minimising
+// Σ (e0 + x (e1 − e0))² + mu x² (mu: (0.1 km/h)² per row, so a scale that
+// moves the rows by less than that stays put).
+double ls_step(const std::vector<double>& e0, const std::vector<double>& e1) {
+  const std::size_t n = std::min(e0.size(), e1.size());
+  double num = 0.0, den = 0.01 * static_cast<double>(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = e1[i] - e0[i];
+    num += d * e0[i];
+    den += d * d;
+  }
+  return den > 0.0 ? -num / den : 0.0;
+}
+
+// The consist with every wagon's mass scaled (locomotives are weighed; the
+// payload is what the header's 总重 gets wrong).
+engine::Consist scaled_payload(const engine::Consist& c, double scale) {
+  engine::Consist out = c;
+  for (auto& v : out.vehicles)
+    if (v.type->kind != engine::VehicleKind::Locomotive) v.mass_kg *= scale;
   return out;
+}
+
+struct Calibration {
+  double resistance_scale = 1.0;
+  double mass_scale = 1.0;
+  std::vector<BrakeCalibration> brake;
+  double before_kmh = kNaN, after_kmh = kNaN;
+  int runs = 0;
+  bool applied = false;
+};
+
+// Calibration on the coarse consist (see ReconstructionOptions).
+Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
+                      const engine::TrainSetup& setup, const engine::LineProfile& line,
+                      const engine::SimOptions& so, Span span, const ReconstructionOptions& o) {
+  Calibration c;
+  c.resistance_scale = setup.resistance_scale;
+  engine::TrainSetup coarse = setup;
+  coarse.consist = engine::coarse_consist(setup.consist, o.coarse_wagons_per_mass);
+  {
+    Replay base(tl, frame, coarse, line, so, span.t0);
+    ErrorSum err;
+    base.run_to(span.t1, err);
+    ++c.runs;
+    c.before_kmh = err.mean();
+  }
+  if (!o.calibrate || !(c.before_kmh > o.calibrate_above_kmh)) return c;
+
+  // Application starts in the span (the brake windows).
+  std::vector<double> starts;
+  for (const auto& a : tl.applications) {
+    if (!a.standstill && a.t_s > span.t0 && a.t_s < span.t1) starts.push_back(a.t_s);
+  }
+  std::sort(starts.begin(), starts.end());
+
+  // 1. The free-running force balance (grade, resistance, electric brake) on
+  // the part before the first application: the payload (wagon mass scale) or
+  // the running resistance scale, by linearised least squares; the first
+  // skip_transient_s of rows are left out (the start from uniform speed and
+  // centred slack has a short transient of its own).
+  const double free_end = starts.empty() ? span.t1 : starts.front();
+  if (o.free_parameter != "none" && free_end - span.t0 >= o.min_free_s) {
+    const bool mass = o.free_parameter == "mass";
+    const double delta = mass ? 0.03 : 0.1;
+    auto trial = [&](double value) {
+      engine::TrainSetup s = coarse;
+      if (mass) {
+        s.consist = scaled_payload(coarse.consist, value);
+      } else {
+        s.resistance_scale = value;
+      }
+      Replay r(tl, frame, s, line, so, span.t0);
+      std::vector<double> e;
+      r.run_to(
+          free_end,
+          [&](std::size_t i, double v) {
+            if (tl.samples[i].t_s >= span.t0 + o.skip_transient_s)
+              e.push_back(v - recorded_speed(tl, i));
+          },
+          [](double) {});
+      ++c.runs;
+      return e;
+    };
+    const double v0 = mass ? 1.0 : c.resistance_scale;
+    const auto e0 = trial(v0), e1 = trial(v0 + delta);
+    if (e0.size() >= 3) {
+      const double v = v0 + delta * ls_step(e0, e1);
+      if (mass) {
+        c.mass_scale = std::clamp(v, o.mass_scale_min, o.mass_scale_max);
+        coarse.consist = scaled_payload(coarse.consist, c.mass_scale);
+      } else {
+        c.resistance_scale = std::clamp(v, o.scale_min, o.scale_max);
+        coarse.resistance_scale = c.resistance_scale;
+      }
+    }
+  }
+
+  // 2. One brake-efficiency scale per application, in time order: each window
+  // (application start to the next start) restarts from the calibrated state
+  // at its start.
+  constexpr double kBrakeDelta = 0.2;
+  const double nominal = setup.brake_efficiency_scale;
+  Replay run(tl, frame, coarse, line, so, span.t0);
+  ErrorSum after;
+  ++c.runs;
+  for (std::size_t j = 0; j < starts.size(); ++j) {
+    run.run_to(starts[j], after);
+    const double end = j + 1 < starts.size() ? starts[j + 1] : span.t1;
+    Replay trial0 = run, trial1 = run;
+    trial1.sim().set_brake_efficiency_scale(nominal * (1.0 + kBrakeDelta));
+    const auto e0 = trial0.errors_to(end);
+    const auto e1 = trial1.errors_to(end);
+    c.runs += 2;
+    const double scale = std::clamp(nominal * (1.0 + kBrakeDelta * ls_step(e0, e1)),
+                                    o.brake_scale_min * nominal, o.brake_scale_max * nominal);
+    run.sim().set_brake_efficiency_scale(scale);
+    c.brake.push_back({starts[j], scale, static_cast<int>(e0.size())});
+  }
+  run.run_to(span.t1, after);
+  c.after_kmh = after.mean();
+  c.applied = c.after_kmh < c.before_kmh;
+  if (!c.applied) {
+    c.resistance_scale = setup.resistance_scale;
+    c.mass_scale = 1.0;
+    c.brake.clear();
+  }
+  return c;
 }
 
 }  // namespace
@@ -185,85 +288,122 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
   engine::SimOptions so;
   so.integrator = o.integrator;
   so.dt_s = o.dt_s > 0.0 ? o.dt_s : engine::default_dt_s(o.integrator);
+  so.tolerance_n = o.tolerance_n;
+  so.predictor_evaluation = o.predictor_evaluation;
   out.dt_s = so.dt_s;
   const Span span{std::max(tl.samples.front().t_s, passage.t_enter_s - o.lead_in_s),
                   passage.t_exit_s};
   out.t_start_s = span.t0;
   out.t_end_s = span.t1;
-  engine::TrainSetup setup = setup_in;
   try {
-    auto all_rows = [](std::size_t) { return true; };
-    RunResult r = run_span(tl, frame, setup, line, so, span, all_rows, true, passage.t_enter_s,
-                           passage.t_exit_s, scene.from_m, scene.to_m);
-    double mean = r.rows ? r.abs_sum / r.rows : kNaN;
-    out.error_before_calibration_kmh = mean;
-    if (o.calibrate && r.rows && mean > o.calibrate_above_kmh) {
-      const auto stretches = free_stretches(tl, span.t0, span.t1, o);
-      auto objective = [&](double scale) {
-        engine::TrainSetup s = setup;
-        s.resistance_scale = scale;
-        double sq = 0.0;
-        int n = 0;
-        if (stretches.empty()) {
-          const RunResult q = run_span(tl, frame, s, line, so, span, all_rows, false, 0, 0,
-                                       scene.from_m, scene.to_m);
-          sq = q.sq_sum;
-          n = q.rows;
+    const Calibration cal = calibrate(tl, frame, setup_in, line, so, span, o);
+    out.error_before_calibration_kmh = cal.before_kmh;
+    out.error_after_calibration_kmh = cal.after_kmh;
+    out.calibration_runs = cal.runs;
+    out.calibrated = cal.applied;
+    out.brake_calibration = cal.brake;
+    engine::TrainSetup setup = setup_in;
+    setup.resistance_scale = cal.resistance_scale;
+    if (cal.mass_scale != 1.0) setup.consist = scaled_payload(setup.consist, cal.mass_scale);
+    out.resistance_scale = cal.resistance_scale;
+    out.mass_scale = cal.mass_scale;
+
+    // The full-consist run with the calibrated scales.
+    Replay run(tl, frame, setup, line, so, span.t0);
+    engine::Simulator& sim = run.sim();
+    const auto& veh = setup.consist.vehicles;
+    const double t_enter = passage.t_enter_s, t_exit = passage.t_exit_s;
+    const double a_pos = scene.from_m, exit_pos = scene.to_m;
+    const double dt = so.dt_s;
+    const int head_every = std::max(1, static_cast<int>(std::lround(0.1 / dt)));
+    ErrorSum err;
+    CouplerPeak tensile, compressive;
+    double sim_t_enter = kNaN, sim_t_exit = kNaN;
+    bool energy_started = false;
+    engine::EnergyLedger e0;
+    double prev_head = run.head_position_m(), prev_t = run.now();
+    long long step = 0;
+    // Series bins.
+    const double series_dt = o.series_step_s > 0.0 ? o.series_step_s : 1.0;
+    double next_sample = std::ceil(t_enter / series_dt) * series_dt;
+    double bin_max = 0.0, bin_min = 0.0;
+    double worst_abs = 0.0;
+    ReconstructionSeries& ser = out.series;
+    ForceProfile& worst = out.worst;
+    auto on_row = [&](std::size_t i, double v) { err.add(v - recorded_speed(tl, i)); };
+    auto on_step = [&](double t_after) {
+      ++step;
+      if (t_after >= t_enter && t_after <= t_exit) {
+        if (!energy_started) {
+          e0 = sim.energy();
+          energy_started = true;
         }
-        for (const Span& st : stretches) {
-          const RunResult q = run_span(tl, frame, s, line, so, st, all_rows, false, 0, 0,
-                                       scene.from_m, scene.to_m);
-          sq += q.sq_sum;
-          n += q.rows;
+        const auto f = sim.coupler_force_n();
+        std::size_t kmax = 0, kmin = 0;
+        for (std::size_t k = 1; k < f.size(); ++k) {
+          if (f[k] > f[kmax]) kmax = k;
+          if (f[k] < f[kmin]) kmin = k;
         }
-        ++out.calibration_runs;
-        return n ? sq / n : 0.0;
-      };
-      // Golden-section search on [scale_min, scale_max].
-      const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-      double a = o.scale_min, b = o.scale_max;
-      double x1 = b - g * (b - a), x2 = a + g * (b - a);
-      double f1 = objective(x1), f2 = objective(x2);
-      while (b - a > o.scale_tolerance) {
-        if (f1 <= f2) {
-          b = x2;
-          x2 = x1;
-          f2 = f1;
-          x1 = b - g * (b - a);
-          f1 = objective(x1);
-        } else {
-          a = x1;
-          x1 = x2;
-          f1 = f2;
-          x2 = a + g * (b - a);
-          f2 = objective(x2);
+        auto place = [&](CouplerPeak& p, std::size_t k) {
+          p.force_kn = engine::n_to_kn(f[k]);
+          p.coupler = static_cast<int>(k) + 1;
+          p.t_s = t_after;
+          p.km_post_m = frame.to_km_post_m(sim.vehicle_position_m(k) - 0.5 * veh[k].length_m);
+        };
+        if (f[kmax] > 0.0 && f[kmax] > tensile.force_kn * 1e3) place(tensile, kmax);
+        if (f[kmin] < 0.0 && f[kmin] < compressive.force_kn * 1e3) place(compressive, kmin);
+        const double step_abs = std::max(f[kmax], -f[kmin]);
+        if (step_abs > worst_abs) {
+          worst_abs = step_abs;
+          worst.kind = f[kmax] >= -f[kmin] ? "tensile" : "compressive";
+          worst.t_s = t_after;
+          worst.km_post_m = f[kmax] >= -f[kmin] ? tensile.km_post_m : compressive.km_post_m;
+          worst.coupler_force_kn.resize(f.size());
+          for (std::size_t k = 0; k < f.size(); ++k) worst.coupler_force_kn[k] = engine::n_to_kn(f[k]);
+        }
+        bin_max = std::max(bin_max, f[kmax]);
+        bin_min = std::min(bin_min, f[kmin]);
+        if (t_after >= next_sample - 1e-9) {
+          ser.t_s.push_back(next_sample);
+          ser.km_post_m.push_back(frame.to_km_post_m(run.head_position_m()));
+          ser.speed_kmh.push_back(engine::ms_to_kmh(sim.vehicle_speed_ms(0)));
+          ser.max_tensile_kn.push_back(engine::n_to_kn(std::max(0.0, bin_max)));
+          ser.max_compressive_kn.push_back(engine::n_to_kn(std::min(0.0, bin_min)));
+          bin_max = bin_min = 0.0;
+          while (next_sample <= t_after + 1e-9) next_sample += series_dt;
         }
       }
-      engine::TrainSetup best = setup;
-      best.resistance_scale = 0.5 * (a + b);
-      RunResult rc = run_span(tl, frame, best, line, so, span, all_rows, true, passage.t_enter_s,
-                              passage.t_exit_s, scene.from_m, scene.to_m);
-      const double mean_c = rc.rows ? rc.abs_sum / rc.rows : kNaN;
-      if (mean_c < mean) {
-        r = rc;
-        mean = mean_c;
-        setup = best;
-        out.calibrated = true;
+      if (step % head_every == 0) {
+        const double head = run.head_position_m();
+        if (std::isnan(sim_t_enter) && prev_head < a_pos && head >= a_pos)
+          sim_t_enter = prev_t + (t_after - prev_t) * (a_pos - prev_head) / (head - prev_head);
+        if (std::isnan(sim_t_exit) && prev_head < exit_pos && head >= exit_pos)
+          sim_t_exit = prev_t + (t_after - prev_t) * (exit_pos - prev_head) / (head - prev_head);
+        prev_head = head;
+        prev_t = t_after;
       }
+    };
+    for (const BrakeCalibration& b : cal.brake) {
+      run.run_to(b.t_s, on_row, on_step);
+      sim.set_brake_efficiency_scale(b.scale);
     }
-    out.resistance_scale = setup.resistance_scale;
-    out.compared_rows = r.rows;
-    out.speed_error_mean_kmh = mean;
-    out.speed_error_max_kmh = r.abs_max;
-    out.end_position_error_m = r.end_position_error_m;
-    out.max_tensile = r.tensile;
-    out.max_compressive = r.compressive;
-    out.f_cmax_kn = std::max(std::abs(r.tensile.force_kn), std::abs(r.compressive.force_kn));
-    out.traction_work_kwh = r.traction_j / 3.6e6;
-    out.electric_brake_work_kwh = r.eb_j / 3.6e6;
+    run.run_to(span.t1, on_row, on_step);
+    if (energy_started) {
+      const auto& e1 = sim.energy();
+      out.traction_work_kwh = (e1.traction_work_j - e0.traction_work_j) / 3.6e6;
+      out.electric_brake_work_kwh = (e1.electric_brake_work_j - e0.electric_brake_work_j) / 3.6e6;
+    }
+    out.compared_rows = err.rows;
+    out.speed_error_mean_kmh = err.mean();
+    out.speed_error_max_kmh = err.max;
+    out.end_position_error_m =
+        run.head_position_m() - frame.to_position_m(tl.km_post_at(span.t1));
+    out.max_tensile = tensile;
+    out.max_compressive = compressive;
+    out.f_cmax_kn = std::max(std::abs(tensile.force_kn), std::abs(compressive.force_kn));
     out.w_t_kwh = out.traction_work_kwh + out.electric_brake_work_kwh;
-    if (!std::isnan(r.sim_t_enter) && !std::isnan(r.sim_t_exit)) {
-      out.sim_running_time_s = r.sim_t_exit - r.sim_t_enter;
+    if (!std::isnan(sim_t_enter) && !std::isnan(sim_t_exit)) {
+      out.sim_running_time_s = sim_t_exit - sim_t_enter;
     }
     out.ok = true;
   } catch (const std::exception& e) {
@@ -273,6 +413,50 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
   out.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
+}
+
+void to_json(nlohmann::json& j, const ReconstructionOptions& o) {
+  j = {{"lead_in_s", o.lead_in_s},
+       {"integrator", o.integrator},
+       {"dt_s", o.dt_s},
+       {"tolerance_n", o.tolerance_n},
+       {"predictor_evaluation", o.predictor_evaluation},
+       {"calibrate", o.calibrate},
+       {"calibrate_above_kmh", o.calibrate_above_kmh},
+       {"coarse_wagons_per_mass", o.coarse_wagons_per_mass},
+       {"scale_min", o.scale_min},
+       {"scale_max", o.scale_max},
+       {"brake_scale_min", o.brake_scale_min},
+       {"brake_scale_max", o.brake_scale_max},
+       {"free_parameter", o.free_parameter},
+       {"min_free_s", o.min_free_s},
+       {"skip_transient_s", o.skip_transient_s},
+       {"mass_scale_min", o.mass_scale_min},
+       {"mass_scale_max", o.mass_scale_max},
+       {"series_step_s", o.series_step_s}};
+}
+
+void to_json(nlohmann::json& j, const BrakeCalibration& b) {
+  j = {{"t_s", b.t_s}, {"scale", b.scale}, {"rows", b.rows}};
+}
+
+void to_json(nlohmann::json& j, const ReconstructionSeries& s) {
+  j = {{"t_s", s.t_s},
+       {"km_post_m", s.km_post_m},
+       {"speed_kmh", s.speed_kmh},
+       {"max_tensile_kn", s.max_tensile_kn},
+       {"max_compressive_kn", s.max_compressive_kn}};
+}
+
+void to_json(nlohmann::json& j, const ForceProfile& p) {
+  if (p.kind.empty()) {
+    j = nullptr;
+    return;
+  }
+  j = {{"kind", p.kind},
+       {"t_s", p.t_s},
+       {"km_post_m", p.km_post_m},
+       {"coupler_force_kn", p.coupler_force_kn}};
 }
 
 void to_json(nlohmann::json& j, const CouplerPeak& p) {
@@ -297,8 +481,11 @@ void to_json(nlohmann::json& j, const SceneReconstruction& r) {
        {"running_time_s", r.running_time_s},
        {"sim_running_time_s", r.sim_running_time_s},
        {"resistance_scale", r.resistance_scale},
+       {"mass_scale", r.mass_scale},
        {"calibrated", r.calibrated},
        {"error_before_calibration_kmh", r.error_before_calibration_kmh},
+       {"error_after_calibration_kmh", r.error_after_calibration_kmh},
+       {"brake_calibration", r.brake_calibration},
        {"calibration_runs", r.calibration_runs},
        {"dt_s", r.dt_s},
        {"wall_s", r.wall_s}};

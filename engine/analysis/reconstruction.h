@@ -9,6 +9,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include <string>
+#include <vector>
 
 #include "engine/analysis/key_points.h"
 #include "engine/analysis/scenes.h"
@@ -20,17 +21,48 @@ namespace ltd::analysis {
 struct ReconstructionOptions {
   double lead_in_s = 60.0;  // start this long before A (settles the start-up transient)
   std::string integrator = "newmark";
-  // Newmark step of the reconstruction. 20 ms keeps the compressive peak within
-  // 0.7 % of a 1 ms reference (docs/engine.md, step-size study) at a quarter of
-  // the cost of the 5 ms engine default; 0 = engine::default_dt_s(integrator).
-  double dt_s = 0.02;
+  // Newmark step and equilibrium tolerance of the reconstruction: the values
+  // the synthetic fleet's truth is simulated with (50 ms, 100 N); the step-size
+  // study of docs/engine.md puts the peak compressive force at 50 ms within
+  // 2 % of a 1 ms reference. 0 = engine::default_dt_s(integrator).
+  double dt_s = 0.05;
+  double tolerance_n = 100.0;
+  bool predictor_evaluation = false;  // cheaper at 50 ms (fewer sweeps per step)
+  // Calibration (docs/analysis.md §6), on a coarse consist of
+  // `coarse_wagons_per_mass` wagons per mass, when its mean |speed error|
+  // exceeds calibrate_above_kmh: first the free-running force balance on the
+  // rows before the first air-brake application (free_parameter: "mass" = the
+  // payload, "resistance" = the running resistance scale, "none"), then one
+  // brake-efficiency scale per application (sequential linearised least
+  // squares over the rows from the application to the next one).
   bool calibrate = true;
-  double calibrate_above_kmh = 1.0;  // mean |speed error| that triggers calibration
-  double scale_min = 0.7, scale_max = 1.3;
-  double scale_tolerance = 0.01;  // golden-section bracket width
-  double release_settle_s = 30.0;  // rows this soon after a release are not "without air"
-  double stretch_max_s = 120.0;    // calibration stretches are cut to this length
-  int max_stretches = 3;
+  double calibrate_above_kmh = 0.5;
+  int coarse_wagons_per_mass = 10;
+  std::string free_parameter = "mass";
+  double min_free_s = 40.0;        // shorter free parts are not used
+  double skip_transient_s = 15.0;  // rows this soon after the start are not used
+  double mass_scale_min = 0.9, mass_scale_max = 1.1;  // wagon mass scale bounds
+  double scale_min = 0.7, scale_max = 1.3;            // resistance scale bounds
+  double brake_scale_min = 0.6, brake_scale_max = 1.4;
+  double series_step_s = 1.0;  // sampling of the stored reconstruction series
+};
+
+// One air-brake application's calibrated brake-efficiency scale.
+struct BrakeCalibration {
+  double t_s = 0.0;  // application start (trip time); the scale holds until the next
+  double scale = 1.0;
+  int rows = 0;      // recorded rows the least squares used
+};
+
+// The reconstructed series at series_step_s (trip time) over [A, exit] and the
+// force along the train at the scene's largest |coupler force|.
+struct ReconstructionSeries {
+  std::vector<double> t_s, km_post_m, speed_kmh, max_tensile_kn, max_compressive_kn;
+};
+struct ForceProfile {
+  std::string kind;  // "tensile" | "compressive" | "" (none)
+  double t_s = kNaN, km_post_m = kNaN;
+  std::vector<double> coupler_force_kn;  // coupler 1 = behind the head vehicle
 };
 
 struct CouplerPeak {
@@ -55,9 +87,14 @@ struct SceneReconstruction {
   double sim_running_time_s = kNaN;          // head passes A -> exit in the simulation
   // Calibration.
   double resistance_scale = 1.0;
+  double mass_scale = 1.0;  // wagon (payload) mass scale
   bool calibrated = false;
-  double error_before_calibration_kmh = kNaN;
-  int calibration_runs = 0;
+  double error_before_calibration_kmh = kNaN;  // coarse model, nominal scales
+  double error_after_calibration_kmh = kNaN;   // coarse model, calibrated
+  std::vector<BrakeCalibration> brake_calibration;
+  int calibration_runs = 0;  // coarse-model runs (whole span or stretch)
+  ReconstructionSeries series;
+  ForceProfile worst;
   double dt_s = 0.0;
   double wall_s = 0.0;
 };
@@ -70,7 +107,11 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
                                       const engine::LineProfile& line,
                                       const ReconstructionOptions& options = {});
 
+void to_json(nlohmann::json& j, const ReconstructionOptions& o);
 void to_json(nlohmann::json& j, const CouplerPeak& p);
+void to_json(nlohmann::json& j, const BrakeCalibration& b);
+void to_json(nlohmann::json& j, const ReconstructionSeries& s);
+void to_json(nlohmann::json& j, const ForceProfile& p);
 void to_json(nlohmann::json& j, const SceneReconstruction& r);
 
 }  // namespace ltd::analysis

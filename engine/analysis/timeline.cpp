@@ -92,6 +92,7 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
     cur.eb_level = mode == ingest::HandleMode::Brake ? level : 0.0;
     cur.control_kpa = have_eq ? cur.eq_res_kpa : cur.pipe_kpa;
     cur.neutral_section = contains(r.event_name, "过分相");
+    cur.speed_event = contains(r.event_name, "速度变化");
     tl.samples.push_back(cur);
   }
   const auto& S = tl.samples;

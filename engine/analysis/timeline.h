@@ -45,6 +45,10 @@ struct Sample {
   double pipe_kpa = kNaN, cylinder_kpa = kNaN, eq_res_kpa = kNaN;
   double control_kpa = kNaN;  // the pressure applications are read from (eq-res or pipe)
   bool neutral_section = false;  // row is a 过分相 event
+  // Row is a 速度变化 event: LKJ writes one when the rounded speed has moved by
+  // its step (2 km/h) from the last row's, so the true speed at that moment is
+  // about half a km/h short of the recorded value, on the side it came from.
+  bool speed_event = false;
 };
 
 // Cumulative reduction after one drop of the control pressure.

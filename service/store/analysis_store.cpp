@@ -16,6 +16,31 @@
 namespace ltd::store {
 namespace {
 
+// Values rounded for storage (schema/0003): the series is for charts, and
+// shortest-repr doubles keep a 13 km scene near 30 KB instead of 80 KB.
+double rounded(double v, double unit) {
+  return std::isfinite(v) ? std::round(v / unit) * unit : v;
+}
+nlohmann::json rounded_array(const std::vector<double>& v, double unit) {
+  nlohmann::json a = nlohmann::json::array();
+  for (double x : v) a.push_back(rounded(x, unit));
+  return a;
+}
+nlohmann::json series_json(const analysis::ReconstructionSeries& s) {
+  return {{"t_s", rounded_array(s.t_s, 0.01)},
+          {"km_post_m", rounded_array(s.km_post_m, 0.1)},
+          {"speed_kmh", rounded_array(s.speed_kmh, 0.01)},
+          {"max_tensile_kn", rounded_array(s.max_tensile_kn, 0.1)},
+          {"max_compressive_kn", rounded_array(s.max_compressive_kn, 0.1)}};
+}
+nlohmann::json worst_json(const analysis::ForceProfile& p) {
+  return {{"kind", p.kind},
+          {"t_s", rounded(p.t_s, 0.01)},
+          {"km_post_m", rounded(p.km_post_m, 0.1)},
+          {"coupler_force_kn", rounded_array(p.coupler_force_kn, 0.1)}};
+}
+
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -94,18 +119,7 @@ nlohmann::json to_json(const analysis::AnalysisOptions& o) {
         {"eb_full_level", co.eb_full_level},
         {"max_eb_changes", co.max_eb_changes},
         {"coupler_force_limit_kn", co.coupler_force_limit_kn}}},
-      {"reconstruction",
-       {{"lead_in_s", re.lead_in_s},
-        {"integrator", re.integrator},
-        {"dt_s", re.dt_s},
-        {"calibrate", re.calibrate},
-        {"calibrate_above_kmh", re.calibrate_above_kmh},
-        {"scale_min", re.scale_min},
-        {"scale_max", re.scale_max},
-        {"scale_tolerance", re.scale_tolerance},
-        {"release_settle_s", re.release_settle_s},
-        {"stretch_max_s", re.stretch_max_s},
-        {"max_stretches", re.max_stretches}}},
+      {"reconstruction", nlohmann::json(re)},
       {"reconstruct", o.reconstruct}};
 }
 
@@ -248,6 +262,9 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
         "speed_error_mean_kmh, speed_error_max_kmh, reconstruction_ok, reconstruction_error, "
         "calibrated, resistance_scale) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
         "?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26)");
+    Statement ss = db.prepare(
+        "INSERT INTO scene_series (run_id, trip_id, scene_id, series, worst) "
+        "VALUES (?1, ?2, ?3, ?4, ?5)");
     Statement kp = db.prepare(
         "INSERT INTO key_points (run_id, trip_id, scene_id, cycle, point, t_s, km_post_m, "
         "speed_kmh, eb_level, reduction_kpa, initial_reduction_kpa, n_b_cprime, "
@@ -285,6 +302,14 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
       }
       sr.run();
       sr.reset();
+      if (s.reconstruction && s.reconstruction->ok && !s.reconstruction->series.t_s.empty()) {
+        const auto& r = *s.reconstruction;
+        ss.bind(1, run_id).bind(2, o.trip_id).bind(3, s.scene.id);
+        ss.bind(4, series_json(r.series).dump());
+        if (!r.worst.kind.empty()) ss.bind(5, worst_json(r.worst).dump());
+        ss.run();
+        ss.reset();
+      }
       for (std::size_t c = 0; c < s.cycles.size(); ++c) {
         const analysis::BrakeCycle& cy = s.cycles[c];
         const analysis::KeyPoint* pts[] = {&cy.b, &cy.c_prime, &cy.c, &cy.c_dprime, &cy.d};

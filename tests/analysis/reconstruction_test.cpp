@@ -35,10 +35,14 @@ engine::TrainSetup test_setup(double resistance_scale) {
   return s;
 }
 
-SimulatedTrip simulate_trip(double resistance_scale) {
+SimulatedTrip simulate_trip(double resistance_scale, double payload_scale = 1.0,
+                            double brake_scale = 1.0) {
   SimulatedTrip out;
   const auto line = test_line();
-  const auto setup = test_setup(resistance_scale);
+  auto setup = test_setup(resistance_scale);
+  for (auto& v : setup.consist.vehicles)
+    if (v.type->kind != engine::VehicleKind::Locomotive) v.mass_kg *= payload_scale;
+  setup.brake_efficiency_scale = brake_scale;
   engine::SimOptions so;
   so.dt_s = engine::default_dt_s(so.integrator);
   engine::Simulator sim(setup, line, so, {engine::kmh_to_ms(60.0), 1000.0});
@@ -161,8 +165,39 @@ TEST(Reconstruction, MatchesTheGeneratingModel) {
   EXPECT_DOUBLE_EQ(r.f_cmax_kn, std::max(r.max_tensile.force_kn, -r.max_compressive.force_kn));
 }
 
+// Free-running calibration with free_parameter = "resistance": the record was
+// made with 1.3 × the nominal resistance. The parameters are only weakly
+// identifiable from ~120 s of record: 0.1 of resistance scale moves the speed
+// by ~0.3 km/h there, the size of the record's own quantisation (integer km/h,
+// rows at 2 km/h steps, 1 s time stamps), and the coarse 50 ms model differs
+// from the 5 ms generating run by a few tenths of a km/h. So the test asks for
+// the scale to move clearly toward the truth (> 1.1) and for the calibrated
+// replay to track the record within 1 km/h, which is what the indicators need.
 TEST(Reconstruction, CalibratesTheResistanceScale) {
   const auto trip = simulate_trip(1.3);
+  const auto s = prepare(trip);
+  ReconstructionOptions o;
+  o.free_parameter = "resistance";
+  const auto r = reconstruct_scene(s.tl, s.scene, s.passage, KmPostFrame{}, test_setup(1.0),
+                                   test_line(), o);
+  ASSERT_TRUE(r.ok) << r.error;
+  std::printf("calibration: %s\n", nlohmann::json(r).dump().c_str());
+  ASSERT_GT(r.error_before_calibration_kmh, 1.0);
+  EXPECT_TRUE(r.calibrated);
+  EXPECT_GT(r.resistance_scale, 1.1);
+  EXPECT_LE(r.resistance_scale, 1.3);
+  EXPECT_DOUBLE_EQ(r.mass_scale, 1.0);
+  EXPECT_LT(r.speed_error_mean_kmh, 1.0);
+  EXPECT_GE(r.calibration_runs, 5);
+}
+
+// Default calibration: payload 6 % heavier than the header says and shoes 15 %
+// weaker than nominal. As above the individual scales are weakly identifiable
+// (and the brake scale absorbs what the mass fit got wrong), so: the mass
+// scale moves up, the application's brake scale down, and the calibrated
+// replay tracks the record within 1 km/h where the nominal one was > 1 km/h off.
+TEST(Reconstruction, CalibratesPayloadAndBrakeEfficiency) {
+  const auto trip = simulate_trip(1.0, 1.06, 0.85);
   const auto s = prepare(trip);
   const auto r = reconstruct_scene(s.tl, s.scene, s.passage, KmPostFrame{}, test_setup(1.0),
                                    test_line());
@@ -170,9 +205,12 @@ TEST(Reconstruction, CalibratesTheResistanceScale) {
   std::printf("calibration: %s\n", nlohmann::json(r).dump().c_str());
   ASSERT_GT(r.error_before_calibration_kmh, 1.0);
   EXPECT_TRUE(r.calibrated);
-  EXPECT_NEAR(r.resistance_scale, 1.3, 0.08);
+  EXPECT_GT(r.mass_scale, 1.02);
+  ASSERT_EQ(r.brake_calibration.size(), 1u);
+  EXPECT_LT(r.brake_calibration[0].scale, 0.97);
+  EXPECT_GT(r.brake_calibration[0].rows, 5);
   EXPECT_LT(r.speed_error_mean_kmh, 1.0);
-  EXPECT_GT(r.calibration_runs, 5);
+  EXPECT_LT(r.error_after_calibration_kmh, r.error_before_calibration_kmh);
 }
 
 TEST(Reconstruction, WholeTripAnalysis) {
