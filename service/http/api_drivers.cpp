@@ -3,7 +3,9 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "service/http/api_util.h"
@@ -75,34 +77,112 @@ constexpr KeyPointDef kKeyPoints[] = {
 
 // Per (trip, scene): the median of each key point over the trip's cycles.
 using TripKeyPoints = std::map<std::string, double>;
+using RawKeyPoints = std::map<std::string, std::vector<double>>;
 
-std::map<std::pair<std::int64_t, std::string>, TripKeyPoints> key_points_of(
-    store::Connection& db, const std::string& where, const std::string& bind) {
-  std::map<std::pair<std::int64_t, std::string>, std::map<std::string, std::vector<double>>> raw;
-  auto st = db.prepare(
-      "SELECT k.trip_id, k.scene_id, k.point, k.speed_kmh, k.reduction_kpa, k.n_b_cprime, "
-      "k.n_cprime_cdprime, k.n_cdprime_d, k.release_time_s FROM current_key_points k " +
-      where);
-  if (!bind.empty()) st.bind(1, bind);
-  while (st.step()) {
-    auto& m = raw[{st.int64(0), st.text(1)}];
-    const std::string point = st.text(2);
-    for (const auto& d : kKeyPoints) {
-      if (point != d.point) continue;
-      int col = std::string(d.column) == "speed_kmh"          ? 3
-                : std::string(d.column) == "reduction_kpa"    ? 4
-                : std::string(d.column) == "n_b_cprime"       ? 5
-                : std::string(d.column) == "n_cprime_cdprime" ? 6
-                : std::string(d.column) == "n_cdprime_d"      ? 7
-                                                              : 8;
-      if (!st.is_null(col)) m[d.name].push_back(st.real(col));
-    }
+// Key points of one analysed trip, by primary key (run_id, trip_id): columns
+// scene_id, point, then the value columns in kKeyPoints' column order.
+constexpr const char* kKeyPointsOfTrip =
+    "SELECT scene_id, point, speed_kmh, reduction_kpa, n_b_cprime, n_cprime_cdprime, "
+    "n_cdprime_d, release_time_s FROM key_points WHERE run_id = ?1 AND trip_id = ?2";
+
+void add_key_point_row(const store::Statement& st, RawKeyPoints& m) {
+  const std::string point = st.text(1);
+  for (const auto& d : kKeyPoints) {
+    if (point != d.point) continue;
+    const std::string c = d.column;
+    const int col = c == "speed_kmh"          ? 2
+                    : c == "reduction_kpa"    ? 3
+                    : c == "n_b_cprime"       ? 4
+                    : c == "n_cprime_cdprime" ? 5
+                    : c == "n_cdprime_d"      ? 6
+                                              : 7;
+    if (!st.is_null(col)) m[d.name].push_back(st.real(col));
   }
-  std::map<std::pair<std::int64_t, std::string>, TripKeyPoints> out;
-  for (auto& [k, m] : raw)
-    for (auto& [name, values] : m) out[k][name] = median(values);
+}
+
+TripKeyPoints medians(const RawKeyPoints& raw) {
+  TripKeyPoints out;
+  for (const auto& [name, values] : raw) out[name] = median(values);
   return out;
 }
+
+// The current analysis run of a trip (docs/store.md "Current") through the
+// trip_analyses_by_trip index. The current_* views group over every trip of
+// the store, which costs tens of ms per query on a 10,000-trip store.
+constexpr const char* kCurrentRunOfTrip =
+    "(SELECT MAX(ta.run_id) FROM trip_analyses ta JOIN analysis_runs r ON r.id = ta.run_id "
+    "WHERE ta.trip_id = %s AND r.status = 'complete' AND r.parameter_hash = "
+    "(SELECT parameter_hash FROM current_parameter_hash))";
+
+std::string current_run_sql(const std::string& trip_expr) {
+  std::string s = kCurrentRunOfTrip;
+  return s.replace(s.find("%s"), 2, trip_expr);
+}
+
+// The cohort's best trip of a scene under a profile (highest total), its key
+// points and indicators: the same for every driver, so computed once per
+// projection generation.
+struct SceneBest {
+  std::optional<std::int64_t> trip;
+  TripKeyPoints key_points;
+  json f_cmax_kn = nullptr, w_t_kwh = nullptr, t_r_s = nullptr;
+};
+
+SceneBest compute_scene_best(store::Connection& db, const std::string& scene_id,
+                             const std::string& profile) {
+  SceneBest b;
+  auto best = db.prepare(
+      "SELECT s.trip_id FROM current_scores s WHERE s.scene_id = ?1 AND s.profile = ?2 "
+      "ORDER BY s.total DESC, s.trip_id LIMIT 1");
+  best.bind(1, scene_id).bind(2, profile);
+  if (!best.step()) return b;
+  b.trip = best.int64(0);
+  auto run = db.prepare("SELECT " + current_run_sql("?1"));
+  run.bind(1, *b.trip);
+  if (!run.step() || run.is_null(0)) return b;
+  const std::int64_t run_id = run.int64(0);
+  auto kp = db.prepare(std::string(kKeyPointsOfTrip) + " AND scene_id = ?3");
+  kp.bind(1, run_id).bind(2, *b.trip).bind(3, scene_id);
+  RawKeyPoints raw;
+  while (kp.step()) add_key_point_row(kp, raw);
+  b.key_points = medians(raw);
+  auto ind = db.prepare(
+      "SELECT f_cmax_kn, w_t_kwh, t_r_s FROM scene_results WHERE run_id = ?1 AND trip_id = ?2 "
+      "AND scene_id = ?3");
+  ind.bind(1, run_id).bind(2, *b.trip).bind(3, scene_id);
+  if (ind.step()) {
+    b.f_cmax_kn = column_json(ind, 0);
+    b.w_t_kwh = column_json(ind, 1);
+    b.t_r_s = column_json(ind, 2);
+  }
+  return b;
+}
+
+class SceneBestCache {
+ public:
+  SceneBest get(store::Connection& db, const std::string& generation, const std::string& scene_id,
+                const std::string& profile) {
+    const std::string key = scene_id + "\n" + profile;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (generation != generation_) {
+        entries_.clear();
+        generation_ = generation;
+      }
+      auto it = entries_.find(key);
+      if (it != entries_.end()) return it->second;
+    }
+    SceneBest b = compute_scene_best(db, scene_id, profile);
+    std::lock_guard<std::mutex> lock(mu_);
+    if (generation == generation_ && entries_.size() < 4096) entries_.emplace(key, b);
+    return b;
+  }
+
+ private:
+  std::mutex mu_;
+  std::string generation_;
+  std::map<std::string, SceneBest> entries_;
+};
 
 std::string fmt(double v, int decimals = 0) {
   std::ostringstream ss;
@@ -112,17 +192,6 @@ std::string fmt(double v, int decimals = 0) {
   // points show.
   ss << std::round(v * 100.0) / 100.0;
   return ss.str();
-}
-
-// The train class the driver drove most on the scene (ties: the smallest
-// name); "" when he has no result there.
-std::string driver_train_class(store::Connection& db, const std::string& scene_id,
-                               const std::string& driver_id) {
-  auto st = db.prepare(
-      "SELECT train_class FROM current_scene_results WHERE scene_id = ?1 AND driver_id = ?2 "
-      "GROUP BY train_class ORDER BY COUNT(*) DESC, train_class LIMIT 1");
-  st.bind(1, scene_id).bind(2, driver_id);
-  return st.step() && !st.is_null(0) ? st.text(0) : std::string();
 }
 
 // Recommended key points (median over the optimised cycles, as the driver's
@@ -204,7 +273,8 @@ std::string recommendation_advice(const std::string& scene_id, const std::string
          train_class + " trains: " + s + ".";
 }
 
-json feedback(store::Connection& db, const std::string& driver_id, const std::string& profile) {
+json feedback(store::Connection& db, const std::string& driver_id, const std::string& profile,
+              SceneBestCache& bests, const std::string& generation) {
   auto who = db.prepare("SELECT MAX(driver_name), COUNT(*) FROM trips WHERE driver_id = ?1");
   who.bind(1, driver_id);
   who.step();
@@ -212,77 +282,119 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
   json out{{"driver", {{"driver_id", driver_id}, {"driver_name", column_json(who, 0)}}},
            {"profile", profile}};
 
+  // The driver's trips with their current run (by index, see kCurrentRunOfTrip).
+  struct MyTrip {
+    std::int64_t id, start_ms;
+    json train_number;
+    std::optional<std::int64_t> run;
+  };
+  std::vector<MyTrip> my_trips;
+  {
+    auto st = db.prepare("SELECT t.id, t.start_ms, t.train_number, " + current_run_sql("t.id") +
+                         " FROM trips t WHERE t.driver_id = ?1 ORDER BY t.start_ms, t.id");
+    st.bind(1, driver_id);
+    while (st.step())
+      my_trips.push_back({st.int64(0), st.int64(1), column_json(st, 2), st.opt_int64(3)});
+  }
+
+  // Trip score under a profile = mean of its scene totals in the latest
+  // cohort refresh (current_scores), from the scores_by_driver index.
+  std::map<std::int64_t, std::map<std::string, double>> trip_scores;
+  {
+    auto st = db.prepare(
+        "SELECT trip_id, profile, AVG(total) FROM scores WHERE driver_id = ?1 AND refresh_id = "
+        "(SELECT MAX(id) FROM score_refreshes) GROUP BY trip_id, profile");
+    st.bind(1, driver_id);
+    while (st.step()) trip_scores[st.int64(0)][st.text(1)] = st.real(2);
+  }
+  auto score_of = [&](std::int64_t trip) -> std::optional<double> {
+    auto it = trip_scores.find(trip);
+    if (it == trip_scores.end()) return std::nullopt;
+    auto p = it->second.find(profile);
+    if (p == it->second.end()) return std::nullopt;
+    return p->second;
+  };
+
   // Trips with their score under the chosen profile, and the trend per profile.
   json trips = json::array();
   json trend = json::object();
-  {
-    auto st = db.prepare(
-        "SELECT t.id, t.start_ms, t.train_number, s.profile, AVG(s.total) FROM trips t "
-        "LEFT JOIN current_scores s ON s.trip_id = t.id WHERE t.driver_id = ?1 "
-        "GROUP BY t.id, s.profile ORDER BY t.start_ms, t.id");
-    st.bind(1, driver_id);
-    std::map<std::int64_t, json> by_trip;
-    std::vector<std::int64_t> order;
-    while (st.step()) {
-      const std::int64_t id = st.int64(0);
-      if (!by_trip.count(id)) {
-        order.push_back(id);
-        by_trip[id] = {{"trip_id", id},
-                       {"start_ms", st.int64(1)},
-                       {"train_number", column_json(st, 2)},
-                       {"score", nullptr}};
-      }
-      if (st.is_null(3)) continue;
-      const std::string p = st.text(3);
-      if (p == profile) by_trip[id]["score"] = st.real(4);
-      trend[p].push_back({{"trip_id", id}, {"start_ms", st.int64(1)}, {"total", st.real(4)}});
-    }
-    for (auto id : order) trips.push_back(by_trip[id]);
+  for (const MyTrip& t : my_trips) {
+    auto sc = score_of(t.id);
+    trips.push_back({{"trip_id", t.id},
+                     {"start_ms", t.start_ms},
+                     {"train_number", t.train_number},
+                     {"score", sc ? json(*sc) : json(nullptr)}});
+    auto it = trip_scores.find(t.id);
+    if (it == trip_scores.end()) continue;
+    for (const auto& [p, v] : it->second)
+      trend[p].push_back({{"trip_id", t.id}, {"start_ms", t.start_ms}, {"total", v}});
   }
   out["trips"] = trips;
   out["trend"] = trend;
 
+  // Per analysed trip: key points, scene results and rule breaks, by primary key.
+  std::map<std::pair<std::int64_t, std::string>, TripKeyPoints> mine;
+  struct SceneFacts {
+    std::vector<double> f, e, tr;
+    std::map<std::string, int> classes;
+  };
+  std::map<std::string, SceneFacts> facts;
+  struct Violation {
+    std::int64_t trip, start_ms, seq;
+    json t_s, km_post_m, value, limit;
+    std::string message;
+  };
+  std::map<std::string, std::vector<Violation>> by_rule;
+  {
+    auto kp = db.prepare(kKeyPointsOfTrip);
+    auto sr = db.prepare(
+        "SELECT scene_id, train_class, f_cmax_kn, w_t_kwh, t_r_s FROM scene_results WHERE "
+        "run_id = ?1 AND trip_id = ?2");
+    auto rv = db.prepare(
+        "SELECT seq, rule_id, t_s, km_post_m, value, \"limit\", message FROM rule_violations "
+        "WHERE run_id = ?1 AND trip_id = ?2 ORDER BY seq");
+    for (const MyTrip& t : my_trips) {
+      if (!t.run) continue;
+      kp.reset();
+      kp.bind(1, *t.run).bind(2, t.id);
+      std::map<std::string, RawKeyPoints> raw;
+      while (kp.step()) add_key_point_row(kp, raw[kp.text(0)]);
+      for (const auto& [scene, r] : raw) mine[{t.id, scene}] = medians(r);
+      sr.reset();
+      sr.bind(1, *t.run).bind(2, t.id);
+      while (sr.step()) {
+        SceneFacts& f = facts[sr.text(0)];
+        if (!sr.is_null(1)) ++f.classes[sr.text(1)];
+        if (!sr.is_null(2)) f.f.push_back(sr.real(2));
+        if (!sr.is_null(3)) f.e.push_back(sr.real(3));
+        if (!sr.is_null(4)) f.tr.push_back(sr.real(4));
+      }
+      rv.reset();
+      rv.bind(1, *t.run).bind(2, t.id);
+      while (rv.step())
+        by_rule[rv.text(1)].push_back({t.id, t.start_ms, rv.int64(0), column_json(rv, 2),
+                                       column_json(rv, 3), column_json(rv, 4), column_json(rv, 5),
+                                       rv.text(6)});
+    }
+  }
+
   // Key points per scene: the driver's median over his trips against the
   // cohort's best trip (highest total under the profile) in that scene.
-  auto mine = key_points_of(
-      db, "JOIN trips t ON t.id = k.trip_id WHERE t.driver_id = ?1", driver_id);
   std::map<std::string, std::vector<const TripKeyPoints*>> mine_by_scene;
   for (const auto& [k, v] : mine) mine_by_scene[k.second].push_back(&v);
 
   json scenes = json::array();
   std::vector<std::string> advice;
   for (const auto& [scene_id, list] : mine_by_scene) {
-    // Cohort best trip of this scene.
-    auto best = db.prepare(
-        "SELECT s.trip_id, s.total FROM current_scores s WHERE s.scene_id = ?1 AND s.profile = ?2 "
-        "ORDER BY s.total DESC, s.trip_id LIMIT 1");
-    best.bind(1, scene_id).bind(2, profile);
-    std::optional<std::int64_t> best_trip;
-    if (best.step()) best_trip = best.int64(0);
-    TripKeyPoints best_kp;
-    if (best_trip) {
-      auto st = db.prepare(
-          "SELECT point, speed_kmh, reduction_kpa, n_b_cprime, n_cprime_cdprime, n_cdprime_d, "
-          "release_time_s FROM current_key_points WHERE trip_id = ?1 AND scene_id = ?2");
-      st.bind(1, *best_trip).bind(2, scene_id);
-      std::map<std::string, std::vector<double>> raw;
-      while (st.step()) {
-        const std::string point = st.text(0);
-        if (point == "B") {
-          if (!st.is_null(1)) raw["v_B"].push_back(st.real(1));
-          if (!st.is_null(2)) raw["reduction"].push_back(st.real(2));
-          if (!st.is_null(3)) raw["N_BC1"].push_back(st.real(3));
-          if (!st.is_null(4)) raw["N_C1C2"].push_back(st.real(4));
-          if (!st.is_null(5)) raw["N_C2D"].push_back(st.real(5));
-          if (!st.is_null(6)) raw["release_to_next"].push_back(st.real(6));
-        } else if (point == "C" && !st.is_null(1)) {
-          raw["v_C"].push_back(st.real(1));
-        }
-      }
-      for (auto& [n, v] : raw) best_kp[n] = median(v);
-    }
+    const SceneBest best = bests.get(db, generation, scene_id, profile);
+    TripKeyPoints best_kp = best.key_points;
+    const SceneFacts& sf = facts[scene_id];
+    // The train class the driver drove most here (ties: the smallest name).
+    std::string train_class;
+    int most = 0;
+    for (const auto& [c, n] : sf.classes)
+      if (n > most) most = n, train_class = c;
     // The optimiser's recommendation for the driver's train class here.
-    const std::string train_class = driver_train_class(db, scene_id, driver_id);
     std::optional<store::RecommendationRun> rec_run;
     if (!train_class.empty()) rec_run = store::current_recommendation(db, scene_id, train_class);
     std::map<std::string, double> rec;
@@ -303,31 +415,11 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
                      {"cohort_best", b == best_kp.end() ? json(nullptr) : num(b->second)},
                      {"recommended", rec.count(d.name) ? num(rec[d.name]) : json(nullptr)}});
     }
-    // Indicators: the driver's median against the best trip's values.
+    // Indicators: the driver's median (his trips only) against the best trip's values.
     json ind = json::object();
-    {
-      auto st = db.prepare(
-          "SELECT s.f_cmax_kn, s.w_t_kwh, s.t_r_s, s.trip_id FROM current_scene_results s "
-          "JOIN trips t ON t.id = s.trip_id WHERE s.scene_id = ?1 AND (t.driver_id = ?2 OR "
-          "s.trip_id = ?3)");
-      st.bind(1, scene_id).bind(2, driver_id).bind(3, best_trip.value_or(-1));
-      std::vector<double> f, e, tr;
-      json bf = nullptr, be = nullptr, bt = nullptr;
-      while (st.step()) {
-        if (best_trip && st.int64(3) == *best_trip) {
-          bf = column_json(st, 0);
-          be = column_json(st, 1);
-          bt = column_json(st, 2);
-        }
-        // (the best trip may be the driver's own: then it counts in both)
-        if (!st.is_null(0)) f.push_back(st.real(0));
-        if (!st.is_null(1)) e.push_back(st.real(1));
-        if (!st.is_null(2)) tr.push_back(st.real(2));
-      }
-      ind["f_cmax_kn"] = {{"driver", num(median(f))}, {"cohort_best", bf}};
-      ind["w_t_kwh"] = {{"driver", num(median(e))}, {"cohort_best", be}};
-      ind["t_r_s"] = {{"driver", num(median(tr))}, {"cohort_best", bt}};
-    }
+    ind["f_cmax_kn"] = {{"driver", num(median(sf.f))}, {"cohort_best", best.f_cmax_kn}};
+    ind["w_t_kwh"] = {{"driver", num(median(sf.e))}, {"cohort_best", best.w_t_kwh}};
+    ind["t_r_s"] = {{"driver", num(median(sf.tr))}, {"cohort_best", best.t_r_s}};
     scenes.push_back({{"scene_id", scene_id},
                       {"trips", list.size()},
                       {"train_class", train_class.empty() ? json(nullptr) : json(train_class)},
@@ -378,43 +470,45 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
   // driver's trips without and with the rule broken (>= 0; null if every trip broke it).
   json tops = json::array();
   {
-    auto st = db.prepare(
-        "WITH ts AS (SELECT trip_id, AVG(total) AS score FROM current_scores WHERE profile = ?2 "
-        "GROUP BY trip_id), mine AS (SELECT t.id AS trip_id, ts.score FROM trips t LEFT JOIN ts "
-        "ON ts.trip_id = t.id WHERE t.driver_id = ?1), broke AS (SELECT v.rule_id, v.trip_id, "
-        "COUNT(*) AS n FROM current_rule_violations v JOIN mine ON mine.trip_id = v.trip_id "
-        "GROUP BY v.rule_id, v.trip_id) "
-        "SELECT b.rule_id, SUM(b.n), AVG(m.score), "
-        "(SELECT AVG(m2.score) FROM mine m2 WHERE m2.trip_id NOT IN "
-        "(SELECT trip_id FROM broke b2 WHERE b2.rule_id = b.rule_id)) "
-        "FROM broke b JOIN mine m ON m.trip_id = b.trip_id GROUP BY b.rule_id");
-    st.bind(1, driver_id).bind(2, profile);
     struct Top {
       std::string rule;
       std::int64_t count;
       double cost;
+      const Violation* example;
     };
     std::vector<Top> v;
-    while (st.step()) {
-      double cost = (!st.is_null(2) && !st.is_null(3)) ? std::max(0.0, st.real(3) - st.real(2))
-                                                       : NAN;
-      v.push_back({st.text(0), st.int64(1), cost});
+    for (const auto& [rule, list] : by_rule) {
+      std::set<std::int64_t> broke;
+      for (const Violation& x : list) broke.insert(x.trip);
+      // Mean trip score (chosen profile) with and without the rule broken.
+      double with_sum = 0, without_sum = 0;
+      int with_n = 0, without_n = 0;
+      for (const MyTrip& t : my_trips) {
+        auto sc = score_of(t.id);
+        if (!sc) continue;
+        if (broke.count(t.id)) with_sum += *sc, ++with_n;
+        else without_sum += *sc, ++without_n;
+      }
+      const double cost = with_n && without_n
+                              ? std::max(0.0, without_sum / without_n - with_sum / with_n)
+                              : NAN;
+      // Example: the latest trip's first break of the rule.
+      const Violation* ex = &list.front();
+      for (const Violation& x : list)
+        if (x.start_ms > ex->start_ms || (x.start_ms == ex->start_ms && x.trip > ex->trip))
+          ex = &x;
+      for (const Violation& x : list)
+        if (x.trip == ex->trip && x.seq < ex->seq) ex = &x;
+      v.push_back({rule, static_cast<std::int64_t>(list.size()), cost, ex});
     }
     std::sort(v.begin(), v.end(), [](const Top& a, const Top& b) {
       double ca = std::isfinite(a.cost) ? a.cost : -1, cb = std::isfinite(b.cost) ? b.cost : -1;
       return ca != cb ? ca > cb : a.count != b.count ? a.count > b.count : a.rule < b.rule;
     });
     for (const Top& t : v) {
-      auto ex = db.prepare(
-          "SELECT v.trip_id, v.t_s, v.km_post_m, v.value, v.\"limit\", v.message FROM "
-          "current_rule_violations v JOIN trips t ON t.id = v.trip_id WHERE t.driver_id = ?1 AND "
-          "v.rule_id = ?2 ORDER BY t.start_ms DESC, v.seq LIMIT 1");
-      ex.bind(1, driver_id).bind(2, t.rule);
-      json example = nullptr;
-      if (ex.step())
-        example = {{"trip_id", ex.int64(0)}, {"t_s", column_json(ex, 1)},
-                   {"km_post_m", column_json(ex, 2)}, {"value", column_json(ex, 3)},
-                   {"limit", column_json(ex, 4)}, {"message", ex.text(5)}};
+      const Violation& x = *t.example;
+      json example = {{"trip_id", x.trip}, {"t_s", x.t_s}, {"km_post_m", x.km_post_m},
+                      {"value", x.value}, {"limit", x.limit}, {"message", x.message}};
       tops.push_back({{"rule_id", t.rule}, {"count", t.count}, {"score_cost", num(t.cost)},
                       {"example", example}});
       if (tops.size() >= 10) break;
@@ -438,19 +532,21 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
 void register_driver_routes(Router& r, const ApiContext& ctx) {
   const ApiContext* c = &ctx;
   auto cache = std::make_shared<ResponseCache>();
+  auto bests = std::make_shared<SceneBestCache>();
   r.add({"GET", "/api/v1/drivers", Role::Driver, [c](const ApiRequest& req) {
            auto& db = c->reader();
            ReadSnapshot snap(db);
            return json_response(drivers_list(db, profile_param(req, db), req.who));
          }});
-  r.add({"GET", "/api/v1/drivers/{id}/feedback", Role::Driver, [c, cache](const ApiRequest& req) {
+  r.add({"GET", "/api/v1/drivers/{id}/feedback", Role::Driver, [c, cache, bests](const ApiRequest& req) {
            const std::string id = req.params.at("id");
            require_driver_access(req.who, id);
            auto& db = c->reader();
            ReadSnapshot snap(db);
            const std::string profile = profile_param(req, db);
-           return cache->get_or_compute(projection_generation(db), id + "\n" + profile, [&] {
-             return json_response(feedback(db, id, profile));
+           const std::string generation = projection_generation(db);
+           return cache->get_or_compute(generation, id + "\n" + profile, [&] {
+             return json_response(feedback(db, id, profile, *bests, generation));
            });
          }});
 }

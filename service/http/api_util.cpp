@@ -53,23 +53,47 @@ std::string projection_generation(store::Connection& db) {
 
 ApiResponse ResponseCache::get_or_compute(const std::string& generation, const std::string& key,
                                           const std::function<ApiResponse()>& compute) {
+  const std::string flight_key = generation + '\x1f' + key;
+  std::shared_ptr<InFlight> flight;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::unique_lock<std::mutex> lock(mu_);
     if (generation != generation_) {
       entries_.clear();
       generation_ = generation;
     }
     auto it = entries_.find(key);
     if (it != entries_.end()) return it->second;
+    auto f = in_flight_.find(flight_key);
+    if (f != in_flight_.end()) {
+      // Somebody computes this answer right now: wait for it.
+      std::shared_ptr<InFlight> other = f->second;
+      cv_.wait(lock, [&] { return other->done; });
+      if (other->error) std::rethrow_exception(other->error);
+      return other->response;
+    }
+    flight = std::make_shared<InFlight>();
+    in_flight_.emplace(flight_key, flight);
   }
-  ApiResponse r = compute();
-  if (r.status == 200) {
+  ApiResponse r;
+  std::exception_ptr error;
+  try {
+    r = compute();
+  } catch (...) {
+    error = std::current_exception();
+  }
+  {
     std::lock_guard<std::mutex> lock(mu_);
-    if (generation == generation_) {
+    if (!error && r.status == 200 && generation == generation_) {
       if (entries_.size() >= max_) entries_.clear();
       entries_.emplace(key, r);
     }
+    flight->done = true;
+    flight->response = r;
+    flight->error = error;
+    in_flight_.erase(flight_key);
   }
+  cv_.notify_all();
+  if (error) std::rethrow_exception(error);
   return r;
 }
 

@@ -4,7 +4,10 @@
 // projection generation.
 #include <nlohmann/json.hpp>
 
+#include <condition_variable>
 #include <cstdint>
+#include <exception>
+#include <memory>
 #include <functional>
 #include <mutex>
 #include <string>
@@ -43,7 +46,8 @@ std::string profile_param(const ApiRequest& r, store::Connection& db);
 std::string projection_generation(store::Connection& db);
 
 // Thread-safe memo of response bodies keyed by string, cleared whenever the
-// generation changes. Bounded in entries.
+// generation changes. Bounded in entries. Concurrent requests for the same
+// key and generation compute it once: the others wait for that answer.
 class ResponseCache {
  public:
   explicit ResponseCache(std::size_t max_entries = 4096) : max_(max_entries) {}
@@ -51,9 +55,16 @@ class ResponseCache {
                              const std::function<ApiResponse()>& compute);
 
  private:
+  struct InFlight {
+    bool done = false;
+    ApiResponse response;
+    std::exception_ptr error;
+  };
   std::mutex mu_;
+  std::condition_variable cv_;
   std::string generation_;
   std::unordered_map<std::string, ApiResponse> entries_;
+  std::unordered_map<std::string, std::shared_ptr<InFlight>> in_flight_;  // generation \x1f key
   std::size_t max_;
 };
 
