@@ -1,6 +1,6 @@
 // Ingest throughput against sqlite3's own CSV import of the same rows.
 //
-//   ingest_bench [--rows N] [--runs R] [--json] [--keep DIR]
+//   ingest_bench [--rows N] [--runs R] [--no-key] [--json] [--keep DIR]
 //
 // 1. Generates an N-row LKJ export (UTF-8 CSV, ingest_synth.h) in a temp dir.
 // 2. Times `ltdscore ingest` of it into a fresh store (the whole process: read,
@@ -9,6 +9,7 @@
 //    same rows and columns) and times `sqlite3 plain.db` `.import`ing them into
 //    a fresh file with a table of the same columns, declared types and primary
 //    key (trip_id, seq), WITHOUT ROWID like ours; sqlite3's defaults otherwise.
+//    --no-key: a plain rowid table without the key instead (cheaper for sqlite3).
 // 2 and 3 alternate R times (default 3), every run into a new db file in the
 // same directory (same disk); the medians give the ratio (ingest / .import).
 // 4. Repeats the ingest in-process to split the time into hash / parse /
@@ -91,14 +92,15 @@ constexpr const char* kPlainTable =
     "distance_m REAL, signal_id TEXT, signal_type TEXT, cab_signal TEXT, speed_kmh REAL, "
     "limit_kmh REAL, handle_state TEXT, neutral INTEGER, direction INTEGER, mode TEXT, "
     "handle_level REAL, pipe_kpa REAL, cylinder_kpa REAL, eq_res_kpa REAL, eq_res2_kpa REAL, "
-    "rpm_current REAL, other TEXT, extra TEXT, PRIMARY KEY (trip_id, seq)) WITHOUT ROWID;";
+    "rpm_current REAL, other TEXT, extra TEXT";
+constexpr const char* kPlainKey = ", PRIMARY KEY (trip_id, seq)) WITHOUT ROWID;";
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::int64_t rows = 1000000;
   int runs = 3;
-  bool json = false;
+  bool json = false, no_key = false;
   std::string keep;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
@@ -106,12 +108,14 @@ int main(int argc, char** argv) {
       rows = std::atoll(argv[++i]);
     else if (a == "--runs" && i + 1 < argc)
       runs = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--no-key")
+      no_key = true;
     else if (a == "--json")
       json = true;
     else if (a == "--keep" && i + 1 < argc)
       keep = argv[++i];
     else {
-      std::cerr << "usage: ingest_bench [--rows N] [--runs R] [--json] [--keep DIR]\n";
+      std::cerr << "usage: ingest_bench [--rows N] [--runs R] [--no-key] [--json] [--keep DIR]\n";
       return 2;
     }
   }
@@ -147,8 +151,8 @@ int main(int argc, char** argv) {
     if (run == 0) {
       timed_system("sqlite3 -csv " + q(db) + " 'SELECT * FROM records ORDER BY trip_id, seq' > " +
                    q(plain));
-      std::ofstream(script) << kPlainTable << "\n.mode csv\n.import " << plain.string()
-                            << " records\n";
+      std::ofstream(script) << kPlainTable << (no_key ? ");" : kPlainKey) << "\n.mode csv\n.import "
+                            << plain.string() << " records\n";
     }
     remove_db(pdb);
     timed_system("sync");  // the previous run's dirty pages are not this run's I/O
@@ -187,6 +191,7 @@ int main(int argc, char** argv) {
   if (json) {
     std::cout << nlohmann::json{{"rows", rows},
                                 {"runs", runs},
+                                {"import_table", no_key ? "rowid, no key" : "primary key (trip_id, seq), without rowid"},
                                 {"ltdscore_ingest_runs_s", ingest_runs},
                                 {"sqlite3_import_runs_s", import_runs},
                                 {"loadavg_before", load_before},
@@ -220,8 +225,9 @@ int main(int argc, char** argv) {
                   imported / import_runs[i],
                   (rows / ingest_runs[i]) / (imported / import_runs[i]));
     std::printf("ltdscore ingest : %8.3f s  %10.0f rows/s  (median)\n", ingest_s, ingest_rps);
-    std::printf("sqlite3 .import : %8.3f s  %10.0f rows/s  (median, %lld rows)\n", import_s,
-                import_rps, static_cast<long long>(imported));
+    std::printf("sqlite3 .import : %8.3f s  %10.0f rows/s  (median, %lld rows, %s)\n", import_s,
+                import_rps, static_cast<long long>(imported),
+                no_key ? "rowid table, no key" : "primary key (trip_id, seq), without rowid");
     std::printf("ratio (wall)    : %8.2f  (median ingest rows/s / median .import rows/s)\n", ratio);
     std::printf("cpu (user+sys)  : ltdscore %.3f s, sqlite3 %.3f s, ratio %.2f (medians)\n", ingest_cpu,
                 import_cpu, ratio_cpu);
