@@ -24,7 +24,7 @@ namespace {
 struct Opts {
   std::string db, bind = "127.0.0.1", config, web_root;
   int port = 8080;
-  int threads = 16;
+  int threads = 64;
   bool quiet = false;
 };
 
@@ -39,7 +39,11 @@ ltd::cli::Command reg{
       app.add_option("--config", o->config, "Server config JSON (tokens, limits; docs/api.md)")
           ->check(CLI::ExistingFile);
       app.add_option("--web-root", o->web_root, "Dashboard folder (default: web_static/)");
-      app.add_option("--threads", o->threads, "Worker threads")->check(CLI::Range(2, 512));
+      app.add_option("--threads", o->threads,
+                     "Worker threads: each serves one keep-alive connection at a time, so "
+                     "this many clients are served at once")
+          ->check(CLI::Range(2, 512))
+          ->capture_default_str();
       app.add_flag("--quiet", o->quiet, "No access log");
       return [o]() -> int {
         namespace fs = std::filesystem;

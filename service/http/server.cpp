@@ -2,6 +2,9 @@
 #include "service/http/server.h"
 
 #include <httplib.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
@@ -30,6 +33,34 @@ std::string mime_type(const fs::path& p) {
   if (ext == ".woff2") return "font/woff2";
   if (ext == ".map") return "application/json; charset=utf-8";
   return "application/octet-stream";
+}
+
+// Debian's cpp-httplib is a compiled library built with a listen backlog of 5
+// (CPPHTTPLIB_LISTEN_BACKLOG, not settable from here): 64 clients connecting
+// at once overflow it, and the dropped SYNs are retried after 1 s and 3 s (the
+// p99 of every endpoint, static files too, was ~0.5-1 s in bench/http_bench.sh).
+// Linux lets a listening socket listen() again with a larger backlog: find ours
+// (a listening TCP socket bound to `port`) among this process's descriptors.
+void enlarge_listen_backlog(int port) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc/self/fd", ec)) {
+    int fd = -1;
+    try {
+      fd = std::stoi(e.path().filename().string());
+    } catch (...) {
+      continue;
+    }
+    int listening = 0;
+    socklen_t len = sizeof listening;
+    if (getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &listening, &len) != 0 || !listening) continue;
+    sockaddr_storage addr{};
+    socklen_t alen = sizeof addr;
+    if (getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &alen) != 0) continue;
+    int bound = -1;
+    if (addr.ss_family == AF_INET) bound = ntohs(reinterpret_cast<sockaddr_in*>(&addr)->sin_port);
+    if (addr.ss_family == AF_INET6) bound = ntohs(reinterpret_cast<sockaddr_in6*>(&addr)->sin6_port);
+    if (bound == port) ::listen(fd, SOMAXCONN);
+  }
 }
 
 void send(httplib::Response& res, const ApiResponse& a) {
@@ -116,6 +147,9 @@ Server::Server(ServerOptions options, ServerConfig config, Router router)
   im->svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   im->svr.set_payload_max_length(im->config.max_body_bytes);
   im->svr.set_keep_alive_max_count(1000);
+  // Headers and body go out in separate writes: without TCP_NODELAY the body
+  // waits for the client's delayed ACK (40 ms) whenever Nagle holds it back.
+  im->svr.set_tcp_nodelay(true);
   im->svr.Get(R"(/api/.*)", [im](const httplib::Request& q, httplib::Response& r) { im->api(q, r); });
   im->svr.Post(R"(/api/.*)", [im](const httplib::Request& q, httplib::Response& r) { im->api(q, r); });
   im->svr.Get(R"(/.*)", [im](const httplib::Request& q, httplib::Response& r) {
@@ -157,6 +191,7 @@ int Server::bind() {
   if (port <= 0)
     throw std::runtime_error("cannot bind " + impl_->options.bind + ":" +
                              std::to_string(impl_->options.port));
+  enlarge_listen_backlog(port);
   return port;
 }
 

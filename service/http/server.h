@@ -14,7 +14,7 @@ struct ServerOptions {
   std::string bind = "127.0.0.1";
   int port = 8080;  // 0 = any free port (tests)
   std::string web_root;
-  int threads = 16;
+  int threads = 64;  // one per concurrently served keep-alive connection
   bool access_log = true;  // method, path, status, ms, principal name; never tokens
 };
 
