@@ -270,8 +270,7 @@ class StoreSink final : public RowSink {
       st.step();
       trip_id_ = st.int64(0);
     }
-    one_ = db_.prepare(records_insert_sql(1));
-    many_ = db_.prepare(records_insert_sql(kChunk));
+    one_ = db_.prepare(records_insert_sql(1));  // `many_` when the first chunk fills
   }
 
   void row(const RowView& v) override {
@@ -469,6 +468,8 @@ class StoreSink final : public RowSink {
 
   void flush_chunk() {
     const auto t0 = Clock::now();
+    // Compiled on first use: a file shorter than a chunk does not pay for it.
+    if (!many_) many_ = db_.prepare(records_insert_sql(kChunk));
     try {
       for (std::size_t k = 0; k < kChunk; ++k)
         bind_slot(many_->handle(), static_cast<int>(k) * kRecordParams, slots_[k]);

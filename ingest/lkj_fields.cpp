@@ -94,6 +94,21 @@ NumStatus parse_number(std::string_view s, double* out) {
   if (s.empty()) return NumStatus::kEmpty;
   const char* p = s.data();
   const char* e = p + s.size();
+  {
+    // Fast path: [-]digits, at most 15 (exact in a double; same value as
+    // from_chars, -0 included). Most LKJ cells are such integers.
+    const bool neg = *p == '-';
+    const char* d = p + (neg ? 1 : 0);
+    if (d < e && e - d <= 15) {
+      std::int64_t v = 0;
+      const char* q = d;
+      while (q < e && is_digit(*q)) v = v * 10 + (*q++ - '0');
+      if (q == e) {
+        *out = neg ? -static_cast<double>(v) : static_cast<double>(v);
+        return NumStatus::kOk;
+      }
+    }
+  }
   if (*p == '+') {
     ++p;
     if (p == e || !(is_digit(*p) || *p == '.')) return NumStatus::kBad;

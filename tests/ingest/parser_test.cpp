@@ -1,7 +1,10 @@
 // Rules of the LKJ text-export parser (docs/lkj-format.md), one group per section.
 #include <gtest/gtest.h>
 
+#include <charconv>
 #include <chrono>
+#include <cmath>
+#include <cstring>
 #include <string>
 
 #include "ingest/columns.h"
@@ -663,6 +666,15 @@ TEST(ParserFields, Numbers) {
   for (const char* bad :
        {"-", "+", ".", "1e5", "0x10", "1.2.3", "nan", "infinity", "12abc", "+-1"}) {
     EXPECT_EQ(parse_number(bad, &v), NumStatus::kBad) << bad;
+  }
+  // The plain-integer fast path gives exactly what from_chars gives.
+  for (const char* n : {"0", "-0", "007", "600", "-51", "123456789012345", "1234567890123456",
+                        "99999999999999999999", "-123456789012345"}) {
+    double fast = 0, ref = 0;
+    EXPECT_EQ(parse_number(n, &fast), NumStatus::kOk) << n;
+    std::from_chars(n, n + std::strlen(n), ref, std::chars_format::fixed);
+    EXPECT_EQ(fast, ref) << n;
+    EXPECT_EQ(std::signbit(fast), std::signbit(ref)) << n;
   }
   std::int64_t i = 0;
   EXPECT_EQ(parse_integer("210辆", &i), NumStatus::kOk);
