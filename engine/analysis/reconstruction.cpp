@@ -296,13 +296,18 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
   out.t_start_s = span.t0;
   out.t_end_s = span.t1;
   try {
-    const Calibration cal = calibrate(tl, frame, setup_in, line, so, span, o);
+    // LOCOTROL: the record does not show the radio delay; the normal 2–3 s
+    // (ltd-model §3) unless the setup knows better.
+    engine::TrainSetup base = setup_in;
+    if (base.locotrol_delay_s.empty() && base.consist.loco_groups > 1)
+      base.locotrol_delay_s = {o.locotrol_delay_s};
+    const Calibration cal = calibrate(tl, frame, base, line, so, span, o);
     out.error_before_calibration_kmh = cal.before_kmh;
     out.error_after_calibration_kmh = cal.after_kmh;
     out.calibration_runs = cal.runs;
     out.calibrated = cal.applied;
     out.brake_calibration = cal.brake;
-    engine::TrainSetup setup = setup_in;
+    engine::TrainSetup setup = base;
     setup.resistance_scale = cal.resistance_scale;
     if (cal.mass_scale != 1.0) setup.consist = scaled_payload(setup.consist, cal.mass_scale);
     out.resistance_scale = cal.resistance_scale;
@@ -421,6 +426,7 @@ void to_json(nlohmann::json& j, const ReconstructionOptions& o) {
        {"dt_s", o.dt_s},
        {"tolerance_n", o.tolerance_n},
        {"predictor_evaluation", o.predictor_evaluation},
+       {"locotrol_delay_s", o.locotrol_delay_s},
        {"calibrate", o.calibrate},
        {"calibrate_above_kmh", o.calibrate_above_kmh},
        {"coarse_wagons_per_mass", o.coarse_wagons_per_mass},

@@ -28,6 +28,8 @@ struct ReconstructionOptions {
   double dt_s = 0.05;
   double tolerance_n = 100.0;
   bool predictor_evaluation = false;  // cheaper at 50 ms (fewer sweeps per step)
+  // Slave radio delay when the setup has none (ltd-model §3: 2–3 s normal).
+  double locotrol_delay_s = 2.5;
   // Calibration (docs/analysis.md §6), on a coarse consist of
   // `coarse_wagons_per_mass` wagons per mass, when its mean |speed error|
   // exceeds calibrate_above_kmh: first the free-running force balance on the

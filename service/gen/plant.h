@@ -1,4 +1,6 @@
 #pragma once
+#include <utility>
+#include <vector>
 // What the generator drives: a train that takes master commands and advances in
 // time. SimulatorPlant is the engine's multi-mass Simulator; tests drive the
 // driver model against light doubles of the same interface.
@@ -31,6 +33,12 @@ class Plant {
   virtual bool stopped() const = 0;
   virtual ForceExtreme max_tension() const = 0;
   virtual ForceExtreme max_compression() const = 0;
+  // Extremes while the head is inside each window [from, to] of line position
+  // (the truth per scene); {tension, compression} per window.
+  virtual void set_force_windows(std::vector<std::pair<double, double>> windows) {
+    (void)windows;
+  }
+  virtual std::vector<std::pair<ForceExtreme, ForceExtreme>> window_extremes() const { return {}; }
 };
 
 class SimulatorPlant : public Plant {
@@ -49,8 +57,17 @@ class SimulatorPlant : public Plant {
   bool stopped() const override { return sim_.stopped(); }
   ForceExtreme max_tension() const override { return tension_; }
   ForceExtreme max_compression() const override { return compression_; }
+  void set_force_windows(std::vector<std::pair<double, double>> windows) override {
+    windows_ = std::move(windows);
+    window_extremes_.assign(windows_.size(), {});
+  }
+  std::vector<std::pair<ForceExtreme, ForceExtreme>> window_extremes() const override {
+    return window_extremes_;
+  }
 
  private:
+  std::vector<std::pair<double, double>> windows_;
+  std::vector<std::pair<ForceExtreme, ForceExtreme>> window_extremes_;
   engine::Simulator sim_;
   double head_front_offset_m_ = 0.0;  // head front ahead of the head vehicle's centre
   std::size_t cylinder_vehicle_ = 0;  // vehicle whose cylinder LKJ records

@@ -1,5 +1,7 @@
 #include "service/gen/trip.h"
 
+#include "engine/analysis/scenes.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -165,6 +167,13 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
   engine::InitialState init;
   init.head_position_m = start_pos;
   std::unique_ptr<Plant> plant = factory(setup, line, opt, init);
+  // Truth per scene: the analysis' long downgrades of this line (line positions).
+  const auto scenes = analysis::detect_long_downgrades(line, spec.line_name, analysis::KmPostFrame{});
+  {
+    std::vector<std::pair<double, double>> windows;
+    for (const auto& sc : scenes) windows.emplace_back(sc.from_m, sc.to_m);
+    plant->set_force_windows(std::move(windows));
+  }
 
   BrakeValve valve;
   Driver driver(spec.driver, var.driving, route, var.stops, train_length,
@@ -426,6 +435,20 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
                         {"pos_m", r1(f.pos_m)},
                         {"km", r3(route.km(f.pos_m))}};
   };
+  ordered_json scene_truth = ordered_json::array();
+  {
+    const auto ex = plant->window_extremes();
+    for (std::size_t w = 0; w < scenes.size() && w < ex.size(); ++w) {
+      char id[160];
+      std::snprintf(id, sizeof id, "%s:%.3f-%.3f", spec.line_name.c_str(),
+                    route.km(scenes[w].from_m), route.km(scenes[w].to_m));
+      scene_truth.push_back({{"id", id},
+                             {"from_km", r3(route.km(scenes[w].from_m))},
+                             {"to_km", r3(route.km(scenes[w].to_m))},
+                             {"max_tensile_coupler_force", force_j(ex[w].first)},
+                             {"max_compressive_coupler_force", force_j(ex[w].second)}});
+    }
+  }
   ordered_json corr = ordered_json::array();
   for (const auto& [pos, jump] : rec.corrections())
     corr.push_back({{"km", r3(route.km(pos))}, {"jump_m", r1(jump)}});
@@ -452,6 +475,7 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
       {"max_tensile_coupler_force", force_j(ft)},
       {"max_compressive_coupler_force", force_j(fc)},
       {"position_corrections", corr},
+      {"scenes", scene_truth},
   };
   out.truth = truth.dump(1) + "\n";
   return out;

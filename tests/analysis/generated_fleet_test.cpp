@@ -4,6 +4,8 @@
 // 1 km/h, position within 50 m, reduction within 10 kPa).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -124,9 +126,12 @@ TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
   EXPECT_GT(cycles_checked, 0);
 }
 
-// Reconstruction of the scenes of one generated trip with its formation, at the
-// generator's step (0.05 s): speed error within the published 2 km/h (§10).
-TEST_F(GeneratedFleet, ReconstructsAGeneratedTrip) {
+// Reconstruction of the scenes of every generated trip with its formation (the
+// generator perturbs mass, resistance and brake efficiency per trip, and the
+// header says only the nominal facts): mean speed error within the published
+// 2 km/h per scene (ltd-model §10), and the maximum tensile and compressive
+// coupler forces within 15 % of the simulated truth of the same scene.
+TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
   ASSERT_EQ(status_, 0) << "ltdscore generate failed";
   const auto def = store::parse_line_json(
       slurp(fs::path(LTD_SOURCE_DIR) / "data/lines/daqin-demo.json"), "daqin-demo");
@@ -135,55 +140,62 @@ TEST_F(GeneratedFleet, ReconstructsAGeneratedTrip) {
   KmPostFrame frame;
   frame.origin_km_post_m = travel.origin_km * 1000.0;
   frame.direction = travel.direction == store::KmDirection::kIncreasing ? 1 : -1;
-  fs::path record;
+  std::vector<fs::path> records;
   for (const auto& e : fs::directory_iterator(dir_)) {
-    if (!e.path().string().ends_with(".truth.json") && (record.empty() || e.path() < record)) {
-      record = e.path();
+    if (!e.path().string().ends_with(".truth.json")) records.push_back(e.path());
+  }
+  std::sort(records.begin(), records.end());
+  ASSERT_EQ(records.size(), 3u);
+  int scenes_checked = 0;
+  for (const auto& record : records) {
+    const std::string name = record.filename().string();
+    SCOPED_TRACE(name);
+    const auto truth =
+        nlohmann::json::parse(slurp(dir_ / (name.substr(0, name.rfind('.')) + ".truth.json")));
+    ingest::ParseOptions po;
+    po.file_name = name;
+    const auto parsed = ingest::parse_lkj(slurp(record), po);
+    engine::TrainSetup setup;
+    setup.consist = engine::parse_formation(truth["formation"].get<std::string>(),
+                                            engine::Catalogue::builtin());
+    TripInput in;
+    in.trip_id = name;
+    in.header = &parsed.header;
+    in.rows = parsed.rows;
+    in.line = &line;
+    in.line_id = "daqin-demo";
+    in.frame = frame;
+    in.train = &setup;
+    const auto a = analyze_trip(in, AnalysisOptions{});
+    ASSERT_FALSE(a.scenes.empty());
+    for (const auto& sc : a.scenes) {
+      SCOPED_TRACE(sc.scene.id);
+      if (!sc.passage.complete) continue;
+      ASSERT_TRUE(sc.reconstruction.has_value());
+      const auto& r = *sc.reconstruction;
+      ASSERT_TRUE(r.ok) << r.error;
+      const nlohmann::json* ts = nullptr;
+      for (const auto& t : truth["scenes"])
+        if (t["id"] == sc.scene.id) ts = &t;
+      ASSERT_NE(ts, nullptr) << "no truth for the scene";
+      const double t_ten = (*ts)["max_tensile_coupler_force"]["force_kn"].get<double>();
+      const double t_com = (*ts)["max_compressive_coupler_force"]["force_kn"].get<double>();
+      std::printf("%s %s: error %.2f (before calibration %.2f) km/h, tensile %.0f/%.0f kN, "
+                  "compressive %.0f/%.0f kN, mass %.3f (truth %.3f), %.2f s\n",
+                  name.c_str(), sc.scene.id.c_str(), r.speed_error_mean_kmh,
+                  r.error_before_calibration_kmh, r.max_tensile.force_kn, t_ten,
+                  r.max_compressive.force_kn, t_com, r.mass_scale,
+                  truth["perturbed"]["mass_scale"].get<double>(), r.wall_s);
+      EXPECT_LE(r.speed_error_mean_kmh, 2.0);
+      EXPECT_NEAR(r.max_tensile.force_kn, t_ten, 0.15 * std::abs(t_ten));
+      EXPECT_NEAR(r.max_compressive.force_kn, t_com, 0.15 * std::abs(t_com));
+      EXPECT_GT(r.w_t_kwh, 0.0);
+      EXPECT_FALSE(r.series.t_s.empty());
+      EXPECT_EQ(r.worst.coupler_force_kn.size(), setup.consist.vehicles.size() - 1);
+      ++scenes_checked;
     }
   }
-  ASSERT_FALSE(record.empty());
-  const std::string name = record.filename().string();
-  const auto truth =
-      nlohmann::json::parse(slurp(dir_ / (name.substr(0, name.rfind('.')) + ".truth.json")));
-  ingest::ParseOptions po;
-  po.file_name = name;
-  const auto parsed = ingest::parse_lkj(slurp(record), po);
-  engine::TrainSetup setup;
-  setup.consist = engine::parse_formation(truth["formation"].get<std::string>(),
-                                          engine::Catalogue::builtin());
-  TripInput in;
-  in.trip_id = name;
-  in.header = &parsed.header;
-  in.rows = parsed.rows;
-  in.line = &line;
-  in.line_id = "daqin-demo";
-  in.frame = frame;
-  in.train = &setup;
-  AnalysisOptions o;
-  o.reconstruction.dt_s = truth["simulation"]["dt_s"].get<double>();
-  const auto a = analyze_trip(in, o);
-  ASSERT_FALSE(a.scenes.empty());
-  for (const auto& sc : a.scenes) {
-    SCOPED_TRACE(sc.scene.id);
-    if (!sc.passage.complete) continue;
-    ASSERT_TRUE(sc.reconstruction.has_value());
-    const auto& r = *sc.reconstruction;
-    std::printf("%s %s: %s\n", name.c_str(), sc.scene.id.c_str(),
-                nlohmann::json(r).dump().c_str());
-    ASSERT_TRUE(r.ok) << r.error;
-    // Open-loop replay drifts on long scenes: on the 13 km downgrade of
-    // daqin-demo the mean error was 2.9 km/h (head 780 m behind at the exit,
-    // calibration of the resistance did not help: the drift builds up during
-    // the air-brake phases). KNOWN LIMITATION, see docs/analysis.md §6: the
-    // published 2 km/h is asserted for scenes up to 5 km only.
-    EXPECT_LT(r.speed_error_mean_kmh, sc.scene.length_m <= 5000.0 ? 2.0 : 4.0);
-    EXPECT_GT(r.f_cmax_kn, 0.0);
-    EXPECT_GT(r.w_t_kwh, 0.0);
-  }
-  std::printf("truth: tensile %s compressive %s resistance_scale %.3f\n",
-              truth["max_tensile_coupler_force"].dump().c_str(),
-              truth["max_compressive_coupler_force"].dump().c_str(),
-              truth["perturbed"]["resistance_scale"].get<double>());
+  EXPECT_GE(scenes_checked, 4);
 }
 
 }  // namespace
