@@ -1,5 +1,6 @@
 // GET /api/v1/trips, /trips/{id}, /trips/{id}/series, /trips/{id}/forces (docs/api.md).
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -231,7 +232,31 @@ std::vector<std::size_t> downsample(const std::vector<double>& speed, std::size_
   return keep;
 }
 
-json trip_series(store::Connection& db, std::int64_t id, std::size_t points) {
+// JSON text of numbers without a DOM: a /series answer has ~14,000 of them,
+// and building then dumping nlohmann values was most of its cost.
+void append_number(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    out += "null";
+    return;
+  }
+  char buf[32];
+  auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, p);
+}
+
+void append_array(std::string& out, const char* key, const std::vector<double>& a,
+                  const std::vector<std::size_t>& keep) {
+  out += ",\"";
+  out += key;
+  out += "\":[";
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    if (k) out += ',';
+    append_number(out, a[keep[k]]);
+  }
+  out += ']';
+}
+
+ApiResponse trip_series(store::Connection& db, std::int64_t id, std::size_t points) {
   auto t = db.prepare("SELECT start_ms FROM trips WHERE id = ?1");
   t.bind(1, id);
   if (!t.step()) throw ApiError(404, "NotFound", "no such trip");
@@ -259,21 +284,14 @@ json trip_series(store::Connection& db, std::int64_t id, std::size_t points) {
   for (double& x : vs)
     if (!std::isfinite(x)) x = 0;
   const auto keep = downsample(vs, points);
-  auto pick = [&](const std::vector<double>& a) {
-    json arr = json::array();
-    for (std::size_t i : keep) arr.push_back(std::isfinite(a[i]) ? json(a[i]) : json(nullptr));
-    return arr;
-  };
-  json nulls = json::array();
-  for (std::size_t i = 0; i < keep.size(); ++i) nulls.push_back(nullptr);
-  json out{{"trip_id", id},       {"points", keep.size()},   {"t_s", pick(ts)},
-           {"km_post_m", pick(km)}, {"speed_kmh", pick(v)},  {"limit_kmh", pick(lim)},
-           {"pipe_kpa", pick(pipe)}, {"cylinder_kpa", pick(cyl)}, {"eq_res_kpa", pick(eq)},
-           {"handle_level", pick(hl)}, {"eb_level", pick(eb)}};
-  out["speed_reconstructed_kmh"] = nulls;
-  out["max_tensile_kn"] = nulls;
-  out["max_compressive_kn"] = nulls;
-  fill_reconstructed_series(db, id, out);
+  // Reconstructed speed and force envelope at the kept record times.
+  std::vector<double> kept_t;
+  kept_t.reserve(keep.size());
+  for (std::size_t i : keep) kept_t.push_back(ts[i]);
+  std::vector<double> rv, rft, rfc;
+  reconstructed_at(db, id, kept_t, rv, rft, rfc);
+  std::vector<std::size_t> identity(keep.size());
+  for (std::size_t i = 0; i < identity.size(); ++i) identity[i] = i;
 
   json markers = json::array();
   auto k = db.prepare(
@@ -284,8 +302,28 @@ json trip_series(store::Connection& db, std::int64_t id, std::size_t points) {
     markers.push_back({{"kind", point_name(k.text(0))}, {"scene_id", k.text(1)},
                        {"cycle", k.int64(2) + 1},     {"t_s", column_json(k, 3)},
                        {"km_post_m", column_json(k, 4)}, {"speed_kmh", column_json(k, 5)}});
-  out["markers"] = markers;
-  return out;
+
+  std::string body;
+  body.reserve(keep.size() * 14 * 8 + 4096);
+  body += "{\"trip_id\":" + std::to_string(id) + ",\"points\":" + std::to_string(keep.size());
+  append_array(body, "t_s", ts, keep);
+  append_array(body, "km_post_m", km, keep);
+  append_array(body, "speed_kmh", v, keep);
+  append_array(body, "speed_reconstructed_kmh", rv, identity);
+  append_array(body, "limit_kmh", lim, keep);
+  append_array(body, "pipe_kpa", pipe, keep);
+  append_array(body, "cylinder_kpa", cyl, keep);
+  append_array(body, "eq_res_kpa", eq, keep);
+  append_array(body, "handle_level", hl, keep);
+  append_array(body, "eb_level", eb, keep);
+  append_array(body, "max_tensile_kn", rft, identity);
+  append_array(body, "max_compressive_kn", rfc, identity);
+  body += ",\"markers\":";
+  body += markers.dump(-1, ' ', false, json::error_handler_t::replace);
+  body += '}';
+  ApiResponse r;
+  r.body = std::move(body);
+  return r;
 }
 
 }  // namespace
@@ -313,7 +351,7 @@ void register_trip_routes(Router& r, const ApiContext& ctx) {
            require_trip_access(db, req.who, id);
            return cache->get_or_compute(
                projection_generation(db), std::to_string(id) + "/" + std::to_string(points),
-               [&] { return json_response(trip_series(db, id, static_cast<std::size_t>(points))); });
+               [&] { return trip_series(db, id, static_cast<std::size_t>(points)); });
          }});
   r.add({"GET", "/api/v1/trips/{id}/forces", Role::Driver, [c](const ApiRequest& req) {
            const auto id = path_id(req, "id");

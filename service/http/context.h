@@ -4,6 +4,7 @@
 // by an ingest or a nightly batch).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -32,10 +33,13 @@ void register_trip_routes(Router& r, const ApiContext& ctx);
 void register_scene_routes(Router& r, const ApiContext& ctx);
 void register_write_routes(Router& r, const ApiContext& ctx);
 
-// Reconstructed series of a trip's scenes (current projection), merged into a
-// /series response by km post; and the force along the train at the worst
+// Reconstructed series of a trip's scenes (current projection) at the given
+// record times (nearest sample within 1 s, NaN outside every reconstructed
+// scene), for a /series response; and the force along the train at the worst
 // moment of each scene (api_series.cpp).
-void fill_reconstructed_series(store::Connection& db, std::int64_t trip_id, nlohmann::json& out);
+void reconstructed_at(store::Connection& db, std::int64_t trip_id, const std::vector<double>& t_s,
+                      std::vector<double>& speed, std::vector<double>& max_tensile,
+                      std::vector<double>& max_compressive);
 nlohmann::json trip_force_profiles(store::Connection& db, std::int64_t trip_id);
 
 }  // namespace ltd::http

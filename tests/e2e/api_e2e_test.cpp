@@ -513,10 +513,33 @@ TEST_F(ApiE2E, TripDetailSeriesAndForces) {
   for (std::size_t i = 1; i < s["t_s"].size(); ++i)
     EXPECT_LE(s["t_s"][i - 1].get<double>(), s["t_s"][i].get<double>());
   EXPECT_FALSE(s["markers"].empty());
+  // The batch stores the reconstructed scene series: over the scenes the
+  // reconstructed speed follows the recorded one, the envelope has its signs.
+  int reconstructed = 0;
+  std::vector<double> diff;
+  for (std::size_t i = 0; i < s["t_s"].size(); ++i) {
+    const auto& rv = s["speed_reconstructed_kmh"][i];
+    if (!rv.is_number()) continue;
+    ++reconstructed;
+    if (s["speed_kmh"][i].is_number())
+      diff.push_back(std::abs(rv.get<double>() - s["speed_kmh"][i].get<double>()));
+    if (s["max_tensile_kn"][i].is_number()) {
+      EXPECT_GE(s["max_tensile_kn"][i].get<double>(), 0.0);
+    }
+    if (s["max_compressive_kn"][i].is_number()) {
+      EXPECT_LE(s["max_compressive_kn"][i].get<double>(), 0.0);
+    }
+  }
+  EXPECT_GT(reconstructed, 20);
+  ASSERT_FALSE(diff.empty());
+  std::sort(diff.begin(), diff.end());
+  EXPECT_LT(diff[diff.size() / 2], 5.0) << "median |reconstructed - recorded| km/h";
 
   auto f = get_json("/api/v1/trips/" + std::to_string(id) + "/forces");
-  EXPECT_TRUE(f["scenes"].is_array());
   EXPECT_EQ(f["trip_id"], id);
+  ASSERT_TRUE(f["scenes"].is_array());
+  ASSERT_FALSE(f["scenes"].empty());
+  EXPECT_GT(f["scenes"][0]["coupler_force_kn"].size(), 100u) << f["scenes"][0].dump().substr(0, 200);
 }
 
 TEST_F(ApiE2E, SceneLeaderboardAndCsv) {
