@@ -159,20 +159,21 @@ TEST(StoreEvents, ConstraintViolationIsARejectionAtTheRowAndWritesNothing) {
 
 TEST(StoreEvents, ConstraintViolationInsideAMultiRowBatchNamesTheRow) {
   Store s(":memory:");
-  auto f = testutil::sample_parsed(700);  // 2 full 256-row batches + a tail
-  f.rows[400].pipe_kpa = 5000;            // CHECK (pipe_kpa BETWEEN 0 AND 1500)
+  auto f = testutil::sample_parsed(2500);  // 2 full 1024-row batches + a tail
+  f.rows[1400].pipe_kpa = 5000;            // CHECK (pipe_kpa BETWEEN 0 AND 1500)
   try {
     store_parsed(s, f, "t.csv", kSha, 10);
     FAIL() << "stored 5000 kPa";
   } catch (const ParseError& e) {
-    EXPECT_EQ(e.line, f.rows[400].line) << e.what();
+    EXPECT_EQ(e.line, f.rows[1400].line) << e.what();
+    EXPECT_EQ(e.field, "管压") << e.what();
   }
   EXPECT_EQ(testutil::count(s.db(), "records"), 0);
   EXPECT_EQ(testutil::count(s.db(), "files"), 0);
-  auto ok = testutil::sample_parsed(700);
-  EXPECT_EQ(store_parsed(s, ok, "t.csv", kSha, 10).rows, 700);
+  auto ok = testutil::sample_parsed(2500);
+  EXPECT_EQ(store_parsed(s, ok, "t.csv", kSha, 10).rows, 2500);
   EXPECT_EQ(testutil::dump(s.db(), "SELECT count(*), min(seq), max(seq), max(line) FROM records"),
-            "700|1|700|709\n");
+            "2500|1|2500|2509\n");
 }
 
 TEST(StoreEvents, PipelineInvariantsRejectBeforeWriting) {
