@@ -15,6 +15,7 @@
 // write, refresh). Stage times are summed over worker threads.
 #include <nlohmann/json.hpp>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -34,6 +35,13 @@
 namespace fs = std::filesystem;
 
 namespace {
+
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 std::string read(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -125,13 +133,18 @@ int main(int argc, char** argv) {
     ltd::store::BatchOptions o;
     o.jobs = jobs;
     o.engine_version = "bench";
-    o.analysis.reconstruction.dt_s = dt_s;
+    if (dt_s > 0.0) o.analysis.reconstruction.dt_s = dt_s;  // else the analysis default
     o.analysis.reconstruction.calibrate = calibrate;
     o.progress = [](std::int64_t done, std::int64_t total, std::int64_t, double wall) {
       std::fprintf(stderr, "\rscore: %lld/%lld  %.0f s", static_cast<long long>(done),
                    static_cast<long long>(total), wall);
     };
+    const double cpu0 = process_cpu_s();
     const ltd::store::BatchSummary s = ltd::store::run_batch(store, o);
+    const double cpu_s = process_cpu_s() - cpu0;
+    // Throughput on `jobs` otherwise idle cores: CPU seconds per trip, spread over the jobs.
+    const double cpu_per_trip = s.trips_done ? cpu_s / static_cast<double>(s.trips_done) : 0.0;
+    const double trips_per_min_cpu = cpu_per_trip > 0 ? 60.0 * jobs / cpu_per_trip : 0.0;
     std::fprintf(stderr, "\n");
     const auto& t = s.timings;
     std::int64_t scenes = 0, recon = 0;
@@ -152,6 +165,9 @@ int main(int argc, char** argv) {
                                   {"ingest_s", ingest_s},
                                   {"wall_s", t.wall_s},
                                   {"trips_per_min", s.trips_per_min()},
+                                  {"cpu_s", cpu_s},
+                                  {"cpu_s_per_trip", cpu_per_trip},
+                                  {"trips_per_min_cpu", trips_per_min_cpu},
                                   {"load_s", t.load_s},
                                   {"context_s", t.context_s},
                                   {"analysis_s", t.analysis_s},
@@ -169,6 +185,8 @@ int main(int argc, char** argv) {
                   static_cast<long long>(recon), jobs);
       std::printf("ingest %.1f s (not part of the batch)\n", ingest_s);
       std::printf("batch wall %.1f s = %.1f trips/min\n", t.wall_s, s.trips_per_min());
+      std::printf("batch CPU %.1f s = %.2f s per trip = %.1f trips/min on %d idle cores\n", cpu_s,
+                  cpu_per_trip, trips_per_min_cpu, jobs);
       auto pct = [&](double v) { return worker > 0 ? 100.0 * v / worker : 0.0; };
       std::printf("worker seconds (sum over threads): load %.2f (%.1f%%), context %.2f (%.1f%%), "
                   "analysis %.2f (%.1f%%) of which reconstruction %.2f (%.1f%%), serialize %.2f "

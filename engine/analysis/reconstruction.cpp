@@ -172,8 +172,11 @@ struct Calibration {
 // Calibration on the coarse consist (see ReconstructionOptions).
 Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
                       const engine::TrainSetup& setup, const engine::LineProfile& line,
-                      const engine::SimOptions& so, Span span, const ReconstructionOptions& o) {
+                      const engine::SimOptions& fine_so, Span span,
+                      const ReconstructionOptions& o) {
   Calibration c;
+  engine::SimOptions so = fine_so;
+  if (o.coarse_dt_s > 0.0) so.dt_s = o.coarse_dt_s;
   c.resistance_scale = setup.resistance_scale;
   engine::TrainSetup coarse = setup;
   coarse.consist = engine::coarse_consist(setup.consist, o.coarse_wagons_per_mass);
@@ -289,6 +292,7 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
   so.integrator = o.integrator;
   so.dt_s = o.dt_s > 0.0 ? o.dt_s : engine::default_dt_s(o.integrator);
   so.tolerance_n = o.tolerance_n;
+  so.max_iterations = o.max_iterations;
   so.predictor_evaluation = o.predictor_evaluation;
   out.dt_s = so.dt_s;
   const Span span{std::max(tl.samples.front().t_s, passage.t_enter_s - o.lead_in_s),
@@ -398,6 +402,12 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
       out.traction_work_kwh = (e1.traction_work_j - e0.traction_work_j) / 3.6e6;
       out.electric_brake_work_kwh = (e1.electric_brake_work_j - e0.electric_brake_work_j) / 3.6e6;
     }
+    {
+      const auto st = sim.solver_stats();
+      out.solver_steps = st.steps;
+      out.solver_evaluations = st.evaluations;
+      out.solver_not_converged = st.not_converged;
+    }
     out.compared_rows = err.rows;
     out.speed_error_mean_kmh = err.mean();
     out.speed_error_max_kmh = err.max;
@@ -425,11 +435,13 @@ void to_json(nlohmann::json& j, const ReconstructionOptions& o) {
        {"integrator", o.integrator},
        {"dt_s", o.dt_s},
        {"tolerance_n", o.tolerance_n},
+       {"max_iterations", o.max_iterations},
        {"predictor_evaluation", o.predictor_evaluation},
        {"locotrol_delay_s", o.locotrol_delay_s},
        {"calibrate", o.calibrate},
        {"calibrate_above_kmh", o.calibrate_above_kmh},
        {"coarse_wagons_per_mass", o.coarse_wagons_per_mass},
+       {"coarse_dt_s", o.coarse_dt_s},
        {"scale_min", o.scale_min},
        {"scale_max", o.scale_max},
        {"brake_scale_min", o.brake_scale_min},
@@ -494,6 +506,9 @@ void to_json(nlohmann::json& j, const SceneReconstruction& r) {
        {"brake_calibration", r.brake_calibration},
        {"calibration_runs", r.calibration_runs},
        {"dt_s", r.dt_s},
+       {"solver", {{"steps", r.solver_steps},
+                   {"evaluations", r.solver_evaluations},
+                   {"not_converged", r.solver_not_converged}}},
        {"wall_s", r.wall_s}};
   if (!r.error.empty()) j["error"] = r.error;
 }

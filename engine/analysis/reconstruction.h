@@ -19,7 +19,11 @@
 namespace ltd::analysis {
 
 struct ReconstructionOptions {
-  double lead_in_s = 60.0;  // start this long before A (settles the start-up transient)
+  // Start this long before A: the start (uniform speed, centred slack, levels
+  // settled) has a transient of its own, and the in-train state at A (slack
+  // stretched or bunched) takes about a minute to build (30 s lost a third of
+  // a tensile peak at the entry of daqin-demo's 13 km scene).
+  double lead_in_s = 60.0;
   std::string integrator = "newmark";
   // Newmark step and equilibrium tolerance of the reconstruction: the values
   // the synthetic fleet's truth is simulated with (50 ms, 100 N); the step-size
@@ -27,6 +31,7 @@ struct ReconstructionOptions {
   // 2 % of a 1 ms reference. 0 = engine::default_dt_s(integrator).
   double dt_s = 0.05;
   double tolerance_n = 100.0;
+  int max_iterations = 8;  // Newton iterations per step (a few steps per scene hit it)
   bool predictor_evaluation = false;  // cheaper at 50 ms (fewer sweeps per step)
   // Slave radio delay when the setup has none (ltd-model §3: 2–3 s normal).
   double locotrol_delay_s = 2.5;
@@ -39,7 +44,8 @@ struct ReconstructionOptions {
   // squares over the rows from the application to the next one).
   bool calibrate = true;
   double calibrate_above_kmh = 0.5;
-  int coarse_wagons_per_mass = 10;
+  int coarse_wagons_per_mass = 20;
+  double coarse_dt_s = 0.1;  // step of the coarse (speed-only) runs
   std::string free_parameter = "mass";
   double min_free_s = 40.0;        // shorter free parts are not used
   double skip_transient_s = 15.0;  // rows this soon after the start are not used
@@ -98,6 +104,8 @@ struct SceneReconstruction {
   ReconstructionSeries series;
   ForceProfile worst;
   double dt_s = 0.0;
+  // Solver counters of the full-consist run (connection sweeps per step is the cost).
+  long long solver_steps = 0, solver_evaluations = 0, solver_not_converged = 0;
   double wall_s = 0.0;
 };
 
