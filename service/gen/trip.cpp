@@ -164,6 +164,9 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
   opt.integrator = spec.integrator;
   opt.tolerance_n = spec.tolerance_n;
   opt.max_iterations = spec.max_iterations;
+  // No predictor sweep: at 50 ms it costs a sweep per step and saves none
+  // (engine_bench --dt 0.05: 4.3 vs 5.8 sweeps per step, same peaks within 1 %).
+  opt.predictor_evaluation = false;
   engine::InitialState init;
   init.head_position_m = start_pos;
   std::unique_ptr<Plant> plant = factory(setup, line, opt, init);
@@ -468,6 +471,7 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
       {"perturbed", var.to_json()},
       {"actual_mass_t", r1(setup.consist.total_mass_kg() / 1000.0)},
       {"simulation", {{"dt_s", spec.dt_s}, {"integrator", spec.integrator},
+                      {"predictor_evaluation", false},
                       {"tolerance_n", spec.tolerance_n}, {"max_iterations", spec.max_iterations},
                       {"simulated_s", r1(out.sim_s)}, {"finished", out.finished}}},
       {"operations", ops},
