@@ -151,6 +151,38 @@ double ls_step(const std::vector<double>& e0, const std::vector<double>& e1) {
   return den > 0.0 ? -num / den : 0.0;
 }
 
+double sse(const std::vector<double>& e) {
+  double q = 0.0;
+  for (double x : e) q += x * x;
+  return q;
+}
+
+// One scale by two Gauss–Newton steps on the rows `errors(value)` returns:
+// a forward difference at v0 gives v1, the secant through (v0, v1) gives v2;
+// the value with the smallest squared error among v0, v0 + delta, v1, v2 is
+// returned (bounded to [lo, hi]). `runs` counts the replays.
+template <class Errors>
+double fit_scale(Errors&& errors, double v0, double delta, double lo, double hi, int* runs) {
+  const auto e0 = errors(v0);
+  const auto ed = errors(v0 + delta);
+  *runs += 2;
+  double best = v0, best_q = sse(e0);
+  if (sse(ed) < best_q) best = v0 + delta, best_q = sse(ed);
+  if (e0.empty()) return v0;
+  const double v1 = std::clamp(v0 + delta * ls_step(e0, ed), lo, hi);
+  if (v1 == v0) return best;
+  const auto e1 = errors(v1);
+  ++*runs;
+  if (sse(e1) < best_q) best = v1, best_q = sse(e1);
+  const double v2 = std::clamp(v1 + (v1 - v0) * ls_step(e1, e0) * -1.0, lo, hi);
+  if (std::abs(v2 - v1) > 1e-4 * std::abs(v1)) {
+    const auto e2 = errors(v2);
+    ++*runs;
+    if (sse(e2) < best_q) best = v2, best_q = sse(e2);
+  }
+  return best;
+}
+
 // The consist with every wagon's mass scaled (locomotives are weighed; the
 // payload is what the header's 总重 gets wrong).
 engine::Consist scaled_payload(const engine::Consist& c, double scale) {
@@ -221,20 +253,17 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
               e.push_back(v - recorded_speed(tl, i));
           },
           [](double) {});
-      ++c.runs;
       return e;
     };
     const double v0 = mass ? 1.0 : c.resistance_scale;
-    const auto e0 = trial(v0), e1 = trial(v0 + delta);
-    if (e0.size() >= 3) {
-      const double v = v0 + delta * ls_step(e0, e1);
-      if (mass) {
-        c.mass_scale = std::clamp(v, o.mass_scale_min, o.mass_scale_max);
-        coarse.consist = scaled_payload(coarse.consist, c.mass_scale);
-      } else {
-        c.resistance_scale = std::clamp(v, o.scale_min, o.scale_max);
-        coarse.resistance_scale = c.resistance_scale;
-      }
+    const double v = fit_scale(trial, v0, delta, mass ? o.mass_scale_min : o.scale_min,
+                               mass ? o.mass_scale_max : o.scale_max, &c.runs);
+    if (mass) {
+      c.mass_scale = v;
+      coarse.consist = scaled_payload(coarse.consist, c.mass_scale);
+    } else {
+      c.resistance_scale = v;
+      coarse.resistance_scale = c.resistance_scale;
     }
   }
 
@@ -249,15 +278,19 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
   for (std::size_t j = 0; j < starts.size(); ++j) {
     run.run_to(starts[j], after);
     const double end = j + 1 < starts.size() ? starts[j + 1] : span.t1;
-    Replay trial0 = run, trial1 = run;
-    trial1.sim().set_brake_efficiency_scale(nominal * (1.0 + kBrakeDelta));
-    const auto e0 = trial0.errors_to(end);
-    const auto e1 = trial1.errors_to(end);
-    c.runs += 2;
-    const double scale = std::clamp(nominal * (1.0 + kBrakeDelta * ls_step(e0, e1)),
-                                    o.brake_scale_min * nominal, o.brake_scale_max * nominal);
+    int rows = 0;
+    auto errors = [&](double scale) {
+      Replay trial = run;
+      trial.sim().set_brake_efficiency_scale(scale);
+      auto e = trial.errors_to(end);
+      rows = static_cast<int>(e.size());
+      return e;
+    };
+    const double scale =
+        fit_scale(errors, nominal, kBrakeDelta * nominal, o.brake_scale_min * nominal,
+                  o.brake_scale_max * nominal, &c.runs);
     run.sim().set_brake_efficiency_scale(scale);
-    c.brake.push_back({starts[j], scale, static_cast<int>(e0.size())});
+    c.brake.push_back({starts[j], scale, rows});
   }
   run.run_to(span.t1, after);
   c.after_kmh = after.mean();

@@ -49,7 +49,9 @@ struct ReconstructionOptions {
   std::string free_parameter = "mass";
   double min_free_s = 40.0;        // shorter free parts are not used
   double skip_transient_s = 15.0;  // rows this soon after the start are not used
-  double mass_scale_min = 0.9, mass_scale_max = 1.1;  // wagon mass scale bounds
+  // Wagon mass scale bounds: the header's 总重 comes from the waybill / weighbridge,
+  // a few per cent at most (wider bounds let a short free part pull it far off).
+  double mass_scale_min = 0.95, mass_scale_max = 1.05;
   double scale_min = 0.7, scale_max = 1.3;            // resistance scale bounds
   double brake_scale_min = 0.6, brake_scale_max = 1.4;
   double series_step_s = 1.0;  // sampling of the stored reconstruction series
