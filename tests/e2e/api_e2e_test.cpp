@@ -196,6 +196,35 @@ TEST_F(ApiE2E, DriversAreRankedWithScores) {
   EXPECT_EQ(e["drivers"].size(), 3u);
 }
 
+// Issue #5 must-hold "drivers ranked as their habits imply", on the fixture's
+// generated drivers (their archetypes are in the truth files): under the
+// safety-first profile the steady driver (release ~42 km/h, moderate electric
+// braking) ranks above the early, low-speed releaser (~34 km/h), and the
+// high-release driver who brakes electrically near full level (larger
+// compressive forces, eb-at-full-level breaks) ranks last.
+TEST_F(ApiE2E, DriversAreRankedAsTheirHabitsImply) {
+  std::map<std::string, std::string> archetype;  // driver id -> archetype
+  for (const auto& e : fs::directory_iterator(e2e_dir() / "fleet")) {
+    if (!e.path().string().ends_with(".truth.json")) continue;
+    const auto t = nlohmann::json::parse(read_file(e.path()));
+    archetype[t["driver"]["id"].get<std::string>()] = t["driver"]["archetype"].get<std::string>();
+  }
+  auto j = get_json("/api/v1/drivers?profile=safety_first");
+  std::map<std::string, int> rank;  // archetype -> rank
+  std::map<std::string, double> score;
+  for (const auto& d : j["drivers"]) {
+    const std::string a = archetype[d["driver_id"].get<std::string>()];
+    rank[a] = d["rank"].get<int>();
+    score[a] = d["mean_score"].get<double>();
+  }
+  ASSERT_TRUE(rank.count("steady") && rank.count("early_low_release") &&
+              rank.count("high_release_heavy_eb"))
+      << j.dump();
+  EXPECT_LT(rank["steady"], rank["early_low_release"]);
+  EXPECT_GT(score["steady"], score["early_low_release"]);
+  EXPECT_EQ(rank["high_release_heavy_eb"], 3);
+}
+
 TEST_F(ApiE2E, FeedbackHasTrendKeyPointsAndAdvice) {
   auto j = get_json("/api/v1/drivers/" + driver_a_ + "/feedback");
   EXPECT_EQ(j["driver"]["driver_id"], driver_a_);
