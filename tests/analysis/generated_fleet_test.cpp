@@ -48,15 +48,26 @@ class GeneratedFleet : public ::testing::Test {
   static inline int status_ = -1;
 };
 
-TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
-  ASSERT_EQ(status_, 0) << "ltdscore generate failed";
+// The daqin-demo profile as the analysis sees it: engine line and km-post frame.
+struct DemoLine {
+  engine::LineProfile line;
+  KmPostFrame frame;
+};
+DemoLine demo_line() {
   const auto def = store::parse_line_json(
       slurp(fs::path(LTD_SOURCE_DIR) / "data/lines/daqin-demo.json"), "daqin-demo");
   const auto travel = store::to_travel(def);
-  const auto line = store::to_engine_profile(travel);
-  KmPostFrame frame;
-  frame.origin_km_post_m = travel.origin_km * 1000.0;
-  frame.direction = travel.direction == store::KmDirection::kIncreasing ? 1 : -1;
+  DemoLine d{store::to_engine_profile(travel), {}};
+  d.frame.origin_km_post_m = travel.origin_km * 1000.0;
+  d.frame.direction = travel.direction == store::KmDirection::kIncreasing ? 1 : -1;
+  return d;
+}
+
+TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
+  ASSERT_EQ(status_, 0) << "ltdscore generate failed";
+  const DemoLine demo = demo_line();
+  const auto& line = demo.line;
+  const KmPostFrame& frame = demo.frame;
 
   int files = 0, cycles_checked = 0;
   for (const auto& entry : fs::directory_iterator(dir_)) {
@@ -133,13 +144,9 @@ TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
 // coupler forces within 15 % of the simulated truth of the same scene.
 TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
   ASSERT_EQ(status_, 0) << "ltdscore generate failed";
-  const auto def = store::parse_line_json(
-      slurp(fs::path(LTD_SOURCE_DIR) / "data/lines/daqin-demo.json"), "daqin-demo");
-  const auto travel = store::to_travel(def);
-  const auto line = store::to_engine_profile(travel);
-  KmPostFrame frame;
-  frame.origin_km_post_m = travel.origin_km * 1000.0;
-  frame.direction = travel.direction == store::KmDirection::kIncreasing ? 1 : -1;
+  const DemoLine demo = demo_line();
+  const auto& line = demo.line;
+  const KmPostFrame& frame = demo.frame;
   std::vector<fs::path> records;
   for (const auto& e : fs::directory_iterator(dir_)) {
     if (!e.path().string().ends_with(".truth.json")) records.push_back(e.path());
