@@ -7,20 +7,21 @@
 // reference.
 //
 //   engine_bench [--json] [--duration S] [--cases 20kt,100kt] [--integrators newmark,rk4]
-//                [--accuracy] [--no-predictor-eval]
+//                [--accuracy] [--no-predictor-eval] [--tolerance N] [--dt S] [--gamma G]
+//
+// --gamma G: Newmark γ (β = (γ + ½)² / 4, numerically damped for γ > ½).
 //
 // Speed is reported against thread CPU time (x_realtime = simulated s / CPU s)
 // because the wall clock of a shared machine measures the other users too;
 // wall_s is printed beside it.
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,7 @@ std::vector<Case> all_cases() {
 
 bool g_predictor_eval = true;
 double g_tolerance_n = 0.0;  // 0: SimOptions default
+double g_gamma = 0.0;        // 0: SimOptions default; else Newmark γ with β = (γ + ½)² / 4
 
 double thread_cpu_s() {
   timespec ts{};
@@ -74,6 +76,10 @@ Run run_cyclic(const Case& c, const std::string& integrator, double dt, double d
   o.dt_s = dt;
   if (g_tolerance_n > 0.0) o.tolerance_n = g_tolerance_n;
   o.predictor_evaluation = g_predictor_eval;
+  if (g_gamma > 0.0) {
+    o.newmark_gamma = g_gamma;
+    o.newmark_beta = 0.25 * (g_gamma + 0.5) * (g_gamma + 0.5);
+  }
   Simulator sim(setup, line, o, {kmh_to_ms(60.0), 20000.0});
   Run r;
   const auto t0 = std::chrono::steady_clock::now();
@@ -130,6 +136,8 @@ int main(int argc, char** argv) {
       accuracy = true;
     } else if (a == "--dt" && i + 1 < argc) {
       dt_override = std::atof(argv[++i]);
+    } else if (a == "--gamma" && i + 1 < argc) {
+      g_gamma = std::atof(argv[++i]);
     } else if (a == "--tolerance" && i + 1 < argc) {
       g_tolerance_n = std::atof(argv[++i]);
     } else if (a == "--duration" && i + 1 < argc) {
@@ -141,16 +149,16 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: engine_bench [--json] [--duration S] [--cases 20kt,100kt] "
-                   "[--integrators newmark,rk4] [--dt S] [--tolerance N] [--accuracy] "
+                   "[--integrators newmark,rk4] [--dt S] [--tolerance N] [--gamma G] [--accuracy] "
                    "[--no-predictor-eval]\n");
       return 2;
     }
   }
   nlohmann::json out = nlohmann::json::array();
   if (!as_json)
-    std::printf("%-6s %-8s %6s %5s %7s %8s %8s %10s %9s %8s %7s %9s %9s\n", "case", "integr",
-                "veh", "dt_ms", "sim_s", "cpu_s", "wall_s", "x_realtime", "ns/veh/st",
-                "evals/st", "iter/st", "Tmax_kN", "Cmax_kN");
+    std::printf("%-6s %-8s %6s %5s %7s %8s %8s %10s %9s %8s %7s %9s %9s\n", "case", "integr", "veh",
+                "dt_ms", "sim_s", "cpu_s", "wall_s", "x_realtime", "ns/veh/st", "evals/st",
+                "iter/st", "Tmax_kN", "Cmax_kN");
   for (const Case& c : all_cases()) {
     if (std::find(cases.begin(), cases.end(), c.name) == cases.end()) continue;
     for (const std::string& integ : integrators) {
@@ -181,31 +189,36 @@ int main(int argc, char** argv) {
                        {"max_compressive_kN", r.max_compressive_kn}});
       } else {
         std::printf("%-6s %-8s %6zu %5.1f %7.1f %8.3f %8.3f %10.0f %9.1f %8.2f %7.2f %9.1f %9.1f\n",
-                    c.name.c_str(), integ.c_str(), n, dt * 1e3, r.simulated_s, r.cpu_s, r.wall_s,
-                    x, ns, evals, iters, r.max_tensile_kn, r.max_compressive_kn);
+                    c.name.c_str(), integ.c_str(), n, dt * 1e3, r.simulated_s, r.cpu_s, r.wall_s, x,
+                    ns, evals, iters, r.max_tensile_kn, r.max_compressive_kn);
         std::fflush(stdout);
       }
     }
   }
   if (accuracy) {
     // Step-size check on the 20,000 t case: Newmark peak forces at several Δt
-    // against Newmark at 1 ms, over the first brake cycle (0–60 s).
+    // against Newmark at 1 ms, over the first brake cycle (0–60 s); the probes
+    // use --gamma / --tolerance / --no-predictor-eval, the reference does not.
     const Case c = all_cases()[0];
     const double dur = duration > 0.0 ? duration : 60.0;
+    const double gamma = g_gamma;  // the reference is undamped Newmark
+    g_gamma = 0.0;
     const Run ref = run_cyclic(c, "newmark", 0.001, dur);
+    g_gamma = gamma;
     nlohmann::json acc = nlohmann::json::array();
     if (!as_json)
-      std::printf("\naccuracy (20kt, %.0f s; reference newmark 1 ms: T %.1f kN, C %.1f kN)\n"
-                  "%-8s %6s %9s %9s %8s %8s %10s\n",
-                  dur, ref.max_tensile_kn, ref.max_compressive_kn, "integr", "dt_ms", "Tmax_kN",
-                  "Cmax_kN", "dT_%", "dC_%", "x_realtime");
+      std::printf(
+          "\naccuracy (20kt, %.0f s; reference newmark 1 ms: T %.1f kN, C %.1f kN)\n"
+          "%-8s %6s %9s %9s %8s %8s %10s\n",
+          dur, ref.max_tensile_kn, ref.max_compressive_kn, "integr", "dt_ms", "Tmax_kN", "Cmax_kN",
+          "dT_%", "dC_%", "x_realtime");
     struct Probe {
       const char* integ;
       double dt;
     };
     for (const Probe p : {Probe{"newmark", 0.002}, Probe{"newmark", 0.005}, Probe{"newmark", 0.01},
-                          Probe{"newmark", 0.02}, Probe{"rk4", 0.001}, Probe{"rk4", 0.002},
-                          Probe{"rk4", 0.005}, Probe{"rk4", 0.01}}) {
+                          Probe{"newmark", 0.02}, Probe{"newmark", 0.05}, Probe{"rk4", 0.001},
+                          Probe{"rk4", 0.002}, Probe{"rk4", 0.005}, Probe{"rk4", 0.01}}) {
       const Run r = run_cyclic(c, p.integ, p.dt, dur);
       const double dtp = 100.0 * (r.max_tensile_kn / ref.max_tensile_kn - 1.0);
       const double dcp = 100.0 * (r.max_compressive_kn / ref.max_compressive_kn - 1.0);
@@ -226,9 +239,11 @@ int main(int argc, char** argv) {
     if (as_json)
       out = {{"runs", out},
              {"accuracy",
-              {{"reference", {{"integrator", "newmark"}, {"dt_s", 0.001},
-                              {"max_tensile_kN", ref.max_tensile_kn},
-                              {"max_compressive_kN", ref.max_compressive_kn}}},
+              {{"reference",
+                {{"integrator", "newmark"},
+                 {"dt_s", 0.001},
+                 {"max_tensile_kN", ref.max_tensile_kn},
+                 {"max_compressive_kN", ref.max_compressive_kn}}},
                {"probes", acc}}}};
   }
   if (as_json) std::cout << out.dump(2) << "\n";

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "embedded.h"
+#include "engine/fast_exp.h"
 #include "engine/units.h"
 
 namespace ltd::engine {
@@ -111,7 +112,7 @@ class EdgeCurve {
     }
   }
   // f(y) and df/dy; y > 0.
-  double at(double y, double* slope) const {
+  [[gnu::always_inline]] double at(double y, double* slope) const {
     if (y >= y_.back()) {
       *slope = k_lock_;
       return f_.back() + k_lock_ * (y - y_.back());
@@ -160,6 +161,8 @@ struct PairModel {
   double k_lock = 0.0;
   EdgeCurve load, unload;
   double h1, h2, h3, h4, h5, inv_h5, vc, mu_s, mu_k;
+  bool has_stick;      // vc > 0 and μs != μk (HM-1): stick = (vc − |dv|)·stick_slope below vc
+  double stick_slope;  // (μs − μk) / vc
 };
 
 PairModel make_pair(const DraftGearType* front, const DraftGearType* rear, double k_lock) {
@@ -179,6 +182,8 @@ PairModel make_pair(const DraftGearType* front, const DraftGearType* rear, doubl
   m.vc = mean(&DraftGearType::vc);
   m.mu_s = mean(&DraftGearType::mu_s);
   m.mu_k = mean(&DraftGearType::mu_k);
+  m.has_stick = m.vc > 0.0 && m.mu_s != m.mu_k;
+  m.stick_slope = m.has_stick ? (m.mu_s - m.mu_k) / m.vc : 0.0;
   return m;
 }
 
@@ -228,61 +233,68 @@ double gear_stroke_of(double dx, double half_slack, double* side) {
   return std::max(0.0, std::abs(dx) - half_slack);
 }
 
-// One connection of a bound set.
-struct Bound {
-  const PairModel* pair = nullptr;  // null: drawbar
+// Connections of a bound set: drawbars (linear) and gear connections are kept
+// in two index lists, so the sweep has no per-connection kind test.
+struct BoundDrawbar {
+  std::size_t k = 0;
+  double stiffness = 0.0, damping = 0.0;
+};
+struct BoundGear {
+  std::size_t k = 0;
+  const PairModel* pair = nullptr;
   double half_slack = 0.0;
-  double k_drawbar = 0.0, c_drawbar = 0.0;
 };
 
 // A set of bound connections evaluated by `Law` (a static force function).
 template <class Law>
 class BoundSet final : public ConnectionSet {
  public:
-  BoundSet(const std::vector<ConnectionParams>& params, Law law) : law_(law) {
-    bound_.reserve(params.size());
-    for (const ConnectionParams& p : params) {
-      Bound b;
+  BoundSet(const std::vector<ConnectionParams>& params, Law law) : law_(law), size_(params.size()) {
+    for (std::size_t k = 0; k < params.size(); ++k) {
+      const ConnectionParams& p = params[k];
       if (p.drawbar) {
-        b.k_drawbar = p.locked_stiffness_n_per_m;
-        b.c_drawbar = p.drawbar_damping_n_s_per_m;
+        drawbars_.push_back({k, p.locked_stiffness_n_per_m, p.drawbar_damping_n_s_per_m});
       } else {
-        b.pair = &pairs_.get(p);
-        b.half_slack = 0.5 * p.slack_m;
+        gears_.push_back({k, &pairs_.get(p), 0.5 * p.slack_m});
       }
-      bound_.push_back(b);
     }
   }
   void evaluate(const ConnectionMemory* mem, const double* u, const double* v, bool tangents,
                 double* force, double* stiffness, double* damping) const override {
-    const std::size_t nc = bound_.size();
-    for (std::size_t k = 0; k < nc; ++k) {
-      const Bound& b = bound_[k];
-      const double dx = u[k] - u[k + 1], dv = v[k] - v[k + 1];
-      if (!b.pair) {
-        force[k] = b.k_drawbar * dx + b.c_drawbar * dv;
-        if (tangents) {
-          stiffness[k] = b.k_drawbar;
-          damping[k] = b.c_drawbar;
-        }
-        continue;
+    for (const BoundDrawbar& b : drawbars_) {
+      const std::size_t k = b.k;
+      force[k] = b.stiffness * (u[k] - u[k + 1]) + b.damping * (v[k] - v[k + 1]);
+    }
+    if (tangents) {
+      for (const BoundDrawbar& b : drawbars_) {
+        stiffness[b.k] = b.stiffness;
+        damping[b.k] = b.damping;
       }
-      if (tangents) {
-        const ConnectionForce f = law_.template eval<true>(*b.pair, b.half_slack, mem[k], dx, dv);
+      for (const BoundGear& b : gears_) {
+        const std::size_t k = b.k;
+        const ConnectionForce f = law_.template eval<true>(*b.pair, b.half_slack, mem[k],
+                                                           u[k] - u[k + 1], v[k] - v[k + 1]);
         force[k] = f.force_n;
         stiffness[k] = f.stiffness_n_per_m;
         damping[k] = f.damping_n_s_per_m;
-      } else {
-        force[k] = law_.template eval<false>(*b.pair, b.half_slack, mem[k], dx, dv).force_n;
+      }
+    } else {
+      for (const BoundGear& b : gears_) {
+        const std::size_t k = b.k;
+        force[k] = law_.template eval<false>(*b.pair, b.half_slack, mem[k], u[k] - u[k + 1],
+                                             v[k] - v[k + 1])
+                       .force_n;
       }
     }
   }
-  std::size_t size() const override { return bound_.size(); }
+  std::size_t size() const override { return size_; }
 
  private:
   PairStore pairs_;
-  std::vector<Bound> bound_;
+  std::vector<BoundDrawbar> drawbars_;
+  std::vector<BoundGear> gears_;
   Law law_;
+  std::size_t size_ = 0;
 };
 
 // ------------------------------------------------------------ hysteresis
@@ -295,8 +307,9 @@ class BoundSet final : public ConnectionSet {
 // on), clamped at >= 0 for the implicit solver.
 struct HysteresisLaw {
   template <bool Tangents>
-  ConnectionForce eval(const PairModel& m, double half_slack, const ConnectionMemory& mem,
-                       double dx, double dv) const {
+  [[gnu::always_inline]] ConnectionForce eval(const PairModel& m, double half_slack,
+                                              const ConnectionMemory& mem, double dx,
+                                              double dv) const {
     double side, side_prev;
     const double y = gear_stroke_of(dx, half_slack, &side);
     if (y <= 0.0) return {0.0, 0.0, 0.0};  // inside the slack: no contact, exactly zero force
@@ -308,16 +321,16 @@ struct HysteresisLaw {
     const double fp = same ? std::max(0.0, side * mem.force_n) : 0.0;
     const double speed = std::abs(dv);
     double stick = 0.0, dstick = 0.0;  // HM-1 stick and d(stick)/d(speed)
-    if (speed < m.vc && m.vc > 0.0) {
-      stick = (m.vc - speed) * (m.mu_s - m.mu_k) / m.vc;
-      dstick = -(m.mu_s - m.mu_k) / m.vc;
+    if (m.has_stick && speed < m.vc) {
+      stick = (m.vc - speed) * m.stick_slope;
+      dstick = -m.stick_slope;
     }
     double sl, su;
     const double fl = m.load.at(y, &sl);
     double load_edge = fl + fl * stick;
     double load_y = sl * (1.0 + stick), load_s = fl * dstick;  // d/dy, d/d(speed)
-    if (m.h3 > 0.0) {  // steel friction
-      const double e = m.h3 * std::exp(y - m.h4 * speed);
+    if (m.h3 > 0.0) {                                          // steel friction
+      const double e = m.h3 * fast_exp(y - m.h4 * speed);
       load_edge += e * fl;
       if constexpr (Tangents) {
         load_y += e * (sl + fl);
@@ -325,7 +338,7 @@ struct HysteresisLaw {
       }
     }
     if (m.h1 > 0.0) {  // elastomer
-      const double e = std::exp(-m.h2 * y);
+      const double e = fast_exp(-m.h2 * y);
       load_edge += m.h1 * speed * (1.0 - e);
       if constexpr (Tangents) {
         load_y += m.h1 * speed * m.h2 * e;
@@ -348,14 +361,15 @@ struct HysteresisLaw {
       edge = fp, edge_y = 0.0, edge_s = 0.0;
     }
     const double dy = y - yp;
-    const double w = std::exp(-std::abs(dy) * m.inv_h5);
+    const double w = fast_exp(-std::abs(dy) * m.inv_h5);
     double f = edge + (fp - edge) * w;
     double f_y = 0.0, f_s = 0.0;
     if constexpr (Tangents) {
       f_y = edge_y * (1.0 - w) - (fp - edge) * w * m.inv_h5 * (loading ? 1.0 : -1.0);
       f_s = edge_s * (1.0 - w);
     }
-    if (dy != 0.0 && (f - fp) / dy > m.k_lock) {  // locking correction
+    // Locking correction: (f − fp) / dy > K_lock, written without the division.
+    if ((dy > 0.0 && f - fp > m.k_lock * dy) || (dy < 0.0 && f - fp < m.k_lock * dy)) {
       f = fp + m.k_lock * dy;
       f_y = m.k_lock, f_s = 0.0;
     }
@@ -409,8 +423,7 @@ struct LookupLaw {
       return {side * (cm + ca * s), std::max(0.0, kcm + kca * s), 0.0};
     }
     // F = F_CM(Δx) + |F_CA(Δx)|·Δv/v_eps, F_CM odd in Δx.
-    return {side * cm + ca * dv / v_eps, std::max(0.0, kcm + kca * side * dv / v_eps),
-            ca / v_eps};
+    return {side * cm + ca * dv / v_eps, std::max(0.0, kcm + kca * side * dv / v_eps), ca / v_eps};
   }
 };
 
@@ -440,7 +453,8 @@ class GenericSet final : public ConnectionSet {
   void evaluate(const ConnectionMemory* mem, const double* u, const double* v, bool tangents,
                 double* force, double* stiffness, double* damping) const override {
     for (std::size_t k = 0; k < params_.size(); ++k) {
-      const ConnectionForce f = model_.evaluate(params_[k], mem[k], u[k] - u[k + 1], v[k] - v[k + 1]);
+      const ConnectionForce f =
+          model_.evaluate(params_[k], mem[k], u[k] - u[k + 1], v[k] - v[k + 1]);
       force[k] = f.force_n;
       if (tangents) {
         stiffness[k] = f.stiffness_n_per_m;

@@ -5,7 +5,6 @@
 #include <stdexcept>
 
 #include "engine/simulator.h"
-#include "engine/tridiagonal.h"
 
 namespace ltd::engine {
 
@@ -40,15 +39,19 @@ inline double friction_law(double v, double f_other, double cap) {
 class NewmarkIntegrator final : public Integrator {
  public:
   NewmarkIntegrator(const SimOptions& o, std::size_t n)
-      : beta_(o.newmark_beta), gamma_(o.newmark_gamma), psi_(o.predictor_psi),
-        phi_(o.predictor_phi), tol_(o.tolerance_n), max_it_(o.max_iterations),
+      : beta_(o.newmark_beta),
+        gamma_(o.newmark_gamma),
+        psi_(o.predictor_psi),
+        phi_(o.predictor_phi),
+        tol_(o.tolerance_n),
+        max_it_(o.max_iterations),
         predictor_eval_(o.predictor_evaluation) {
     if (!(beta_ > 0.0) || !(gamma_ >= 0.5))
       throw std::invalid_argument("newmark: needs beta > 0 and gamma >= 0.5");
     if (max_it_ < 1) throw std::invalid_argument("newmark: max_iterations must be >= 1");
-    for (auto* vec : {&u1_, &v1_, &a1_, &dir_, &fo_, &lower_, &diag_, &upper_, &rhs_, &scratch_})
-      vec->assign(n, 0.0);
+    for (auto* vec : {&u1_, &v1_, &a1_, &dir_, &fo_, &rhs_, &scratch_}) vec->assign(n, 0.0);
     mode_.assign(n, kSlide);
+    f0_.assign(n, 0.0);
   }
   std::string name() const override { return "newmark"; }
   std::unique_ptr<Integrator> clone() const override {
@@ -84,8 +87,23 @@ class NewmarkIntegrator final : public Integrator {
     } else {
       std::copy(a, a + n, a1);
     }
+    // Without the predictor sweep, the first Newton solve uses the connection
+    // forces linearised about the committed state, F0 + K (Δdx) + C (Δdv),
+    // with the tangents of the last sweep (at 50 ms the guess a1 = a leaves
+    // ~200 kN unbalanced; this solve removes most of it without a sweep).
+    // Its residual is never taken as convergence.
+    bool linear = !predictor_eval_ && have_tangents_;
+    if (linear) std::copy(s.conn_force_n.begin(), s.conn_force_n.end(), f0_.begin());
     std::fill(mode_.begin(), mode_.end(), kSlide);
     newmark_state(s, dt);
+    // Every vehicle moving at the start (the usual case): friction directions
+    // are fixed for the step, and while no trial speed changes sign every
+    // vehicle slides, so the residual needs no per-vehicle mode decision.
+    bool all_moving = true;
+    for (std::size_t i = 0; i < n; ++i) {
+      all_moving &= v[i] != 0.0;
+      dir_[i] = v[i] > 0.0 ? -1.0 : 1.0;
+    }
 
     // 2. Equilibrium (Newton) iteration on the end-of-step accelerations.
     const double cdamp = gamma_ * dt, cstiff = beta_ * dt2;
@@ -95,56 +113,65 @@ class NewmarkIntegrator final : public Integrator {
     const double* __restrict c = s.conn_damping.data();
     double* __restrict fo_all = fo_.data();
     double* __restrict rhs = rhs_.data();
-    double* __restrict lower = lower_.data();
-    double* __restrict diag = diag_.data();
-    double* __restrict upper = upper_.data();
     const double stop_c0 = (1.0 - gamma_) * dt, stop_c1 = 1.0 / (gamma_ * dt);
     for (int it = 0;; ++it) {
-      s.evaluate_connections(u1_.data(), v1_.data(), true);
-      ++stats_.evaluations;
+      if (linear) {
+        const double* __restrict up = u1_.data();
+        const double* __restrict vp = v1_.data();
+        double* __restrict f = s.conn_force_n.data();
+        for (std::size_t j = 0; j + 1 < n; ++j) {
+          const double ddx = (up[j] - u[j]) - (up[j + 1] - u[j + 1]);
+          const double ddv = (vp[j] - v[j]) - (vp[j + 1] - v[j + 1]);
+          f[j] = f0_[j] + k[j] * ddx + c[j] * ddv;
+        }
+      } else {
+        s.evaluate_connections(u1_.data(), v1_.data(), true);
+        ++stats_.evaluations;
+      }
       const bool decide = it < kModeIterations;
       double resid = 0.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        // F_c(i-1) - F_c(i) + drive (F_c(-1) = F_c(n-1) = 0).
-        const double fo = drive[i] + (i > 0 ? cf[i - 1] : 0.0) - (i + 1 < n ? cf[i] : 0.0);
-        fo_all[i] = fo;
-        if (decide) classify(i, v[i], fo, cap[i]);
-        double r;
-        switch (mode_[i]) {
-          case kSlide:
-            r = fo + dir_[i] * cap[i] - m[i] * a1[i];
-            rhs[i] = r;
-            break;
-          case kHold:
-            rhs[i] = -a1[i];
-            r = m[i] * rhs[i];
-            break;
-          default:  // kStop: v(t+Δt) = v + (1-γ)Δt a + γΔt a1 = 0
-            rhs[i] = -(v[i] + stop_c0 * a[i]) * stop_c1 - a1[i];
-            r = m[i] * rhs[i];
-            break;
+      if (all_moving && (!decide || !any_sign_change(n, v, v1_.data()))) {
+        // Fast path: every mode is kSlide (decided: no sign change; or frozen so).
+        resid = slide_residual(n, drive, cf, cap, m, a1, fo_all, rhs);
+      } else {
+        all_moving = false;  // modes may differ from now on: the general loop
+        for (std::size_t i = 0; i < n; ++i) {
+          // F_c(i-1) - F_c(i) + drive (F_c(-1) = F_c(n-1) = 0).
+          const double fo = drive[i] + (i > 0 ? cf[i - 1] : 0.0) - (i + 1 < n ? cf[i] : 0.0);
+          fo_all[i] = fo;
+          if (decide) classify(i, v[i], fo, cap[i]);
+          double r;
+          switch (mode_[i]) {
+            case kSlide:
+              r = fo + dir_[i] * cap[i] - m[i] * a1[i];
+              rhs[i] = r;
+              break;
+            case kHold:
+              rhs[i] = -a1[i];
+              r = m[i] * rhs[i];
+              break;
+            default:  // kStop: v(t+Δt) = v + (1-γ)Δt a + γΔt a1 = 0
+              rhs[i] = -(v[i] + stop_c0 * a[i]) * stop_c1 - a1[i];
+              r = m[i] * rhs[i];
+              break;
+          }
+          resid = std::max(resid, std::abs(r));
         }
-        resid = std::max(resid, std::abs(r));
       }
-      if (resid <= tol_) break;
+      if (resid <= tol_ && !linear) break;
       if (it >= max_it_) {
         ++stats_.not_converged;
         stats_.max_residual_n = std::max(stats_.max_residual_n, resid);
         break;
       }
-      for (std::size_t i = 0; i < n; ++i) {
-        const double kl = i > 0 ? cdamp * c[i - 1] + cstiff * k[i - 1] : 0.0;
-        const double kr = i + 1 < n ? cdamp * c[i] + cstiff * k[i] : 0.0;
-        const bool slide = mode_[i] == kSlide;  // else constraint row: Δa_i = target - a_i
-        diag[i] = slide ? m[i] + kl + kr : 1.0;
-        lower[i] = slide ? -kl : 0.0;
-        upper[i] = slide ? -kr : 0.0;
-      }
-      solve_tridiagonal(n, lower, diag, upper, rhs, scratch_.data());
-      for (std::size_t i = 0; i < n; ++i) a1[i] += rhs[i];
-      newmark_state(s, dt);
+      solve_and_update(s, dt, cdamp, cstiff);
       ++stats_.iterations;
+      if (linear) {
+        linear = false;
+        --it;
+      }
     }
+    have_tangents_ = true;
 
     // 3. Commit.
     for (std::size_t i = 0; i < n; ++i) {
@@ -169,6 +196,80 @@ class NewmarkIntegrator final : public Integrator {
  private:
   enum Mode : unsigned char { kSlide = 0, kHold = 1, kStop = 2 };
   static constexpr int kModeIterations = 4;
+
+  static bool any_sign_change(std::size_t n, const double* __restrict v,
+                              const double* __restrict v1) {
+    bool change = false;
+    for (std::size_t i = 0; i < n; ++i) change |= v1[i] * v[i] <= 0.0;
+    return change;
+  }
+
+  // Residual of the all-sliding step: r = F_c(i-1) − F_c(i) + drive + dir·cap − m a1,
+  // written to rhs; returns max |r|. Same arithmetic as the general loop.
+  double slide_residual(std::size_t n, const double* __restrict drive, const double* __restrict cf,
+                        const double* __restrict cap, const double* __restrict m,
+                        const double* __restrict a1, double* __restrict fo_all,
+                        double* __restrict rhs) const {
+    const double* __restrict dir = dir_.data();
+    double resid = 0.0;
+    auto row = [&](std::size_t i, double fo) {
+      fo_all[i] = fo;
+      const double r = fo + dir[i] * cap[i] - m[i] * a1[i];
+      rhs[i] = r;
+      resid = std::max(resid, std::abs(r));
+    };
+    if (n == 1) {
+      row(0, drive[0]);
+      return resid;
+    }
+    row(0, drive[0] - cf[0]);
+    for (std::size_t i = 1; i + 1 < n; ++i) row(i, drive[i] + cf[i - 1] - cf[i]);
+    row(n - 1, drive[n - 1] + cf[n - 2]);
+    return resid;
+  }
+
+  // One Newton update: (M + γΔt C_T + βΔt² K_T) Δa = rhs (constraint rows:
+  // Δa = rhs) by the Thomas algorithm (tridiagonal.h) with the matrix built
+  // row by row inside the forward sweep, one division per row; the backward
+  // sweep adds Δa to a1 and refreshes u1, v1 (Newmark's formulas).
+  void solve_and_update(const ChainSystem& s, double dt, double cdamp, double cstiff) {
+    const std::size_t n = s.size();
+    const double* __restrict m = s.mass_kg.data();
+    const double* __restrict k = s.conn_stiffness.data();
+    const double* __restrict c = s.conn_damping.data();
+    const unsigned char* __restrict mode = mode_.data();
+    double* __restrict rhs = rhs_.data();
+    double* __restrict cp = scratch_.data();
+    double kl = 0.0, c_prev = 0.0, r_prev = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double kr = i + 1 < n ? cdamp * c[i] + cstiff * k[i] : 0.0;
+      const bool slide = mode[i] == kSlide;
+      const double lo = slide ? -kl : 0.0;
+      const double up = slide ? -kr : 0.0;
+      const double inv = 1.0 / ((slide ? m[i] + kl + kr : 1.0) - lo * c_prev);
+      c_prev = up * inv;
+      cp[i] = c_prev;
+      r_prev = (rhs[i] - lo * r_prev) * inv;
+      rhs[i] = r_prev;
+      kl = kr;
+    }
+    const double* __restrict u = s.u_m.data();
+    const double* __restrict v = s.v_ms.data();
+    const double* __restrict a = s.a_ms2.data();
+    double* __restrict a1 = a1_.data();
+    double* __restrict u1 = u1_.data();
+    double* __restrict v1 = v1_.data();
+    const double dt2 = dt * dt;
+    const double cu0 = (0.5 - beta_) * dt2, cu1 = beta_ * dt2;
+    const double cv0 = (1.0 - gamma_) * dt, cv1 = gamma_ * dt;
+    double x = 0.0;
+    for (std::size_t i = n; i-- > 0;) {
+      x = rhs[i] - (i + 1 < n ? cp[i] * x : 0.0);
+      a1[i] += x;
+      u1[i] = u[i] + dt * v[i] + cu0 * a[i] + cu1 * a1[i];
+      v1[i] = v[i] + cv0 * a[i] + cv1 * a1[i];
+    }
+  }
 
   // u, v at t+Δt from the trial a1 (Newmark's two formulas, ltd-model §6).
   void newmark_state(const ChainSystem& s, double dt) {
@@ -206,8 +307,9 @@ class NewmarkIntegrator final : public Integrator {
   double beta_, gamma_, psi_, phi_, tol_;
   int max_it_;
   bool predictor_eval_;
-  std::vector<double> u1_, v1_, a1_, dir_, fo_, lower_, diag_, upper_, rhs_, scratch_;
+  std::vector<double> u1_, v1_, a1_, dir_, fo_, rhs_, scratch_, f0_;
   std::vector<unsigned char> mode_;
+  bool have_tangents_ = false;
 };
 
 // Classic explicit fourth-order Runge–Kutta (handbook §II.H). Friction

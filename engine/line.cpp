@@ -37,6 +37,9 @@ std::size_t locate(const std::vector<S>& v, double pos, std::size_t* hint) {
     if (inside(h)) return h;
     if (h + 1 < v.size() && inside(h + 1)) return *hint = h + 1;
     if (h > 0 && inside(h - 1)) return *hint = h - 1;
+    // In the gap after section h (or before the first one): no section, hint kept.
+    const bool after_h = v[h].to_m <= pos && (h + 1 == v.size() || pos < v[h + 1].from_m);
+    if (after_h || (h == 0 && pos < v[0].from_m)) return npos;
   }
   auto it =
       std::upper_bound(v.begin(), v.end(), pos, [](double p, const S& s) { return p < s.from_m; });

@@ -446,6 +446,19 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
     out.speed_error_max_kmh = err.max;
     out.end_position_error_m =
         run.head_position_m() - frame.to_position_m(tl.km_post_at(span.t1));
+    // A simulated train slower than the recorded one has not left the scene at
+    // the recorded exit time: run on (still driven by the recorded controls;
+    // no rows compared and no forces taken: those belong to the recorded
+    // passage) until its head leaves,
+    // for at most kExitOverrun_s, so the simulated running time is defined.
+    constexpr double kExitOverrun_s = 120.0;
+    if (std::isnan(sim_t_exit) && !std::isnan(sim_t_enter)) {
+      const double limit = span.t1 + kExitOverrun_s;
+      auto no_row = [](std::size_t, double) {};
+      while (std::isnan(sim_t_exit) && run.now() < limit && !sim.stopped()) {
+        run.run_to(std::min(limit, run.now() + 1.0), no_row, on_step);
+      }
+    }
     out.max_tensile = tensile;
     out.max_compressive = compressive;
     out.f_cmax_kn = std::max(std::abs(tensile.force_kn), std::abs(compressive.force_kn));

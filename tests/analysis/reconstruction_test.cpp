@@ -165,6 +165,25 @@ TEST(Reconstruction, MatchesTheGeneratingModel) {
   EXPECT_DOUBLE_EQ(r.f_cmax_kn, std::max(r.max_tensile.force_kn, -r.max_compressive.force_kn));
 }
 
+// A simulated train slower than the recorded one (here: reconstructed with
+// 1.6 × the resistance the record was made with, no calibration) has not left
+// the scene at the recorded exit time; the simulated running time is still
+// measured (the replay runs on until the head leaves) and comes out longer.
+TEST(Reconstruction, SimulatedRunningTimeWhenTheReplayIsSlower) {
+  const auto trip = simulate_trip(1.0);
+  const auto s = prepare(trip);
+  ASSERT_TRUE(s.passage.complete);
+  ReconstructionOptions o;
+  o.calibrate = false;
+  const auto r = reconstruct_scene(s.tl, s.scene, s.passage, KmPostFrame{}, test_setup(1.6),
+                                   test_line(), o);
+  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_LT(r.end_position_error_m, -20.0) << "the replay should be behind the record";
+  ASSERT_FALSE(std::isnan(r.sim_running_time_s));
+  EXPECT_GT(r.sim_running_time_s, s.passage.running_time_s);
+  EXPECT_LT(r.sim_running_time_s, s.passage.running_time_s + 120.0);
+}
+
 // Free-running calibration with free_parameter = "resistance": the record was
 // made with 1.3 × the nominal resistance. The parameters are only weakly
 // identifiable from ~120 s of record: 0.1 of resistance scale moves the speed

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 
 namespace ltd::engine {
@@ -36,6 +37,27 @@ TEST(Line, HintGivesTheSameAnswersSequentially) {
     ASSERT_DOUBLE_EQ(l.grade_permille(x, &hint), l.grade_permille(x)) << x;
   for (double x = 8000; x > -100; x -= 11.1)  // and backwards
     ASSERT_DOUBLE_EQ(l.grade_permille(x, &hint), l.grade_permille(x)) << x;
+}
+
+// Curves have gaps (straight track) between sections: the hint must give the
+// same answers there too, walking and jumping (the gap shortcut keeps the hint).
+TEST(Line, HintGivesTheSameAnswersInGapsAndJumps) {
+  const LineProfile l({{0, 9000, 1.0}},
+                      {{500, 900, 600}, {1500, 1600, 800}, {1600, 2400, 1200}, {5000, 6000, 900}});
+  std::size_t hint = 0;
+  for (double x = -100; x < 8000; x += 3.7)
+    ASSERT_DOUBLE_EQ(l.curve_radius_m(x, &hint), l.curve_radius_m(x)) << x;
+  for (double x = 8000; x > -100; x -= 5.9)
+    ASSERT_DOUBLE_EQ(l.curve_radius_m(x, &hint), l.curve_radius_m(x)) << x;
+  std::uint64_t r = 12345;
+  for (int k = 0; k < 2000; ++k) {
+    r = r * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double x = -200.0 + static_cast<double>(r >> 11) * 0x1.0p-53 * 8400.0;
+    ASSERT_DOUBLE_EQ(l.curve_radius_m(x, &hint), l.curve_radius_m(x)) << x;
+  }
+  for (double x : {500.0, 900.0, 1500.0, 1600.0, 2400.0, 4999.999, 6000.0}) {
+    ASSERT_DOUBLE_EQ(l.curve_radius_m(x, &hint), l.curve_radius_m(x)) << x;
+  }
 }
 
 TEST(Line, HeightIsTheIntegralOfGrade) {
