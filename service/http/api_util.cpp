@@ -23,10 +23,44 @@ nlohmann::json row_object(const store::Statement& st) {
   return o;
 }
 
-ReadSnapshot::ReadSnapshot(store::Connection& c) : c_(c) { c_.exec("BEGIN"); }
+store::Statement* StatementCache::acquire(const std::string& sql) {
+  Entry& e = entries_[sql];
+  if (e.busy) return nullptr;
+  if (!e.st) e.st = std::make_unique<store::Statement>(db_.prepare(sql));
+  e.busy = true;
+  return e.st.get();
+}
+
+void StatementCache::release(store::Statement* st) {
+  for (auto& [sql, e] : entries_)
+    if (e.st.get() == st) {
+      st->reset();
+      e.busy = false;
+      return;
+    }
+}
+
+Prepared::Prepared(store::Connection& db, const std::string& sql) : cache_(statement_cache(db)) {
+  if (cache_) st_ = cache_->acquire(sql);
+  if (!st_) {
+    cache_ = nullptr;
+    own_.emplace(db.prepare(sql));
+    st_ = &*own_;
+  }
+}
+
+Prepared::~Prepared() {
+  if (cache_) cache_->release(st_);
+}
+
+ReadSnapshot::ReadSnapshot(store::Connection& c) : c_(c) {
+  Prepared begin(c_, "BEGIN");
+  begin->run();
+}
 ReadSnapshot::~ReadSnapshot() {
   try {
-    c_.exec("COMMIT");
+    Prepared commit(c_, "COMMIT");
+    commit->run();
   } catch (...) {
   }
 }
@@ -35,20 +69,61 @@ std::string profile_param(const ApiRequest& r, store::Connection& db) {
   auto p = query_string(r, "profile");
   if (!p) return "safety_first";
   if (*p == "safety_first" || *p == "energy_first") return *p;
-  auto st = db.prepare("SELECT 1 FROM current_scores WHERE profile = ? LIMIT 1");
-  st.bind(1, *p);
-  if (!st.step()) throw ApiError(400, "InvalidParameter", "profile: unknown profile '" + *p + "'");
+  Prepared st(db, "SELECT 1 FROM current_scores WHERE profile = ? LIMIT 1");
+  st->bind(1, *p);
+  if (!st->step()) throw ApiError(400, "InvalidParameter", "profile: unknown profile '" + *p + "'");
   return *p;
 }
 
 std::string projection_generation(store::Connection& db) {
-  auto st = db.prepare(
+  StatementCache* cache = statement_cache(db);
+  // Changes whenever another connection commits to the store (the reader
+  // connections never write); read in the caller's snapshot.
+  Prepared dv(db, "PRAGMA data_version");
+  const std::int64_t version = dv->step() ? dv->int64(0) : -1;
+  if (cache && version >= 0 && cache->data_version == version && !cache->generation.empty())
+    return cache->generation;
+  Prepared st(db,
       "SELECT (SELECT IFNULL(MAX(id), 0) FROM analysis_runs WHERE status = 'complete'), "
       "(SELECT IFNULL(MAX(id), 0) FROM score_refreshes), (SELECT IFNULL(MAX(id), 0) FROM trips), "
       "(SELECT IFNULL(MAX(id), 0) FROM recommendation_runs)");
-  st.step();
-  return std::to_string(st.int64(0)) + "/" + std::to_string(st.int64(1)) + "/" +
-         std::to_string(st.int64(2)) + "/" + std::to_string(st.int64(3));
+  st->step();
+  std::string g = std::to_string(st->int64(0)) + "/" + std::to_string(st->int64(1)) + "/" +
+                  std::to_string(st->int64(2)) + "/" + std::to_string(st->int64(3));
+  if (cache) {
+    cache->data_version = version;
+    cache->generation = g;
+  }
+  return g;
+}
+
+void ResponseCache::insert_locked(const std::string& key, const ApiResponse& r) {
+  const std::size_t b = key.size() + r.body.size() + sizeof(Node);
+  if (b > max_bytes_ || max_ == 0) return;
+  auto old = entries_.find(key);
+  if (old != entries_.end()) {
+    bytes_ -= old->second->bytes;
+    lru_.erase(old->second);
+    entries_.erase(old);
+  }
+  while (!lru_.empty() && (entries_.size() >= max_ || bytes_ + b > max_bytes_)) {
+    bytes_ -= lru_.back().bytes;
+    entries_.erase(lru_.back().key);
+    lru_.pop_back();
+  }
+  lru_.push_front({key, std::make_shared<const ApiResponse>(r), b});
+  entries_.emplace(key, lru_.begin());
+  bytes_ += b;
+}
+
+std::size_t ResponseCache::size() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return entries_.size();
+}
+
+std::size_t ResponseCache::bytes() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return bytes_;
 }
 
 ApiResponse ResponseCache::get_or_compute(const std::string& generation, const std::string& key,
@@ -56,23 +131,33 @@ ApiResponse ResponseCache::get_or_compute(const std::string& generation, const s
   const std::string flight_key = generation + '\x1f' + key;
   std::shared_ptr<InFlight> flight;
   {
-    std::unique_lock<std::mutex> lock(mu_);
-    if (generation != generation_) {
-      entries_.clear();
-      generation_ = generation;
+    std::shared_ptr<const ApiResponse> hit;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      if (generation != generation_) {
+        entries_.clear();
+        lru_.clear();
+        bytes_ = 0;
+        generation_ = generation;
+      }
+      auto it = entries_.find(key);
+      if (it != entries_.end()) {
+        lru_.splice(lru_.begin(), lru_, it->second);  // most recently used
+        hit = it->second->response;
+      } else {
+        auto f = in_flight_.find(flight_key);
+        if (f != in_flight_.end()) {
+          // Somebody computes this answer right now: wait for it.
+          std::shared_ptr<InFlight> other = f->second;
+          cv_.wait(lock, [&] { return other->done; });
+          if (other->error) std::rethrow_exception(other->error);
+          return other->response;
+        }
+        flight = std::make_shared<InFlight>();
+        in_flight_.emplace(flight_key, flight);
+      }
     }
-    auto it = entries_.find(key);
-    if (it != entries_.end()) return it->second;
-    auto f = in_flight_.find(flight_key);
-    if (f != in_flight_.end()) {
-      // Somebody computes this answer right now: wait for it.
-      std::shared_ptr<InFlight> other = f->second;
-      cv_.wait(lock, [&] { return other->done; });
-      if (other->error) std::rethrow_exception(other->error);
-      return other->response;
-    }
-    flight = std::make_shared<InFlight>();
-    in_flight_.emplace(flight_key, flight);
+    if (hit) return *hit;  // the body is copied outside the lock
   }
   ApiResponse r;
   std::exception_ptr error;
@@ -83,10 +168,7 @@ ApiResponse ResponseCache::get_or_compute(const std::string& generation, const s
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (!error && r.status == 200 && generation == generation_) {
-      if (entries_.size() >= max_) entries_.clear();
-      entries_.emplace(key, r);
-    }
+    if (!error && r.status == 200 && generation == generation_) insert_locked(key, r);
     flight->done = true;
     flight->response = r;
     flight->error = error;
