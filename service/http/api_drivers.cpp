@@ -542,10 +542,12 @@ void register_driver_routes(Router& r, const ApiContext& ctx) {
            const std::string id = req.params.at("id");
            require_driver_access(req.who, id);
            auto& db = c->reader();
-           ReadSnapshot snap(db);
            const std::string profile = profile_param(req, db);
-           const std::string generation = projection_generation(db);
+           // Cached answers need no read transaction of their own; one computed
+           // now comes from a snapshot at least as new as `generation`.
+           const std::string generation = c->fresh_generation();
            return cache->get_or_compute(generation, id + "\n" + profile, [&] {
+             ReadSnapshot snap(db);
              return json_response(feedback(db, id, profile, *bests, generation));
            });
          }});

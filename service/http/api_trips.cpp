@@ -347,11 +347,18 @@ void register_trip_routes(Router& r, const ApiContext& ctx) {
            const auto id = path_id(req, "id");
            const auto points = query_int(req, "points", 2, c->config.max_points).value_or(1000);
            auto& db = c->reader();
-           ReadSnapshot snap(db);
-           require_trip_access(db, req.who, id);
+           // A driver token reads only its own trips: checked on every request
+           // (the answer is cached for everyone). Analysts read every trip; one
+           // that does not exist is a 404 from the computation, never cached.
+           if (req.who.role == Role::Driver) require_trip_access(db, req.who, id);
+           const std::string generation = c->fresh_generation();
            return cache->get_or_compute(
-               projection_generation(db), std::to_string(id) + "/" + std::to_string(points),
-               [&] { return trip_series(db, id, static_cast<std::size_t>(points)); });
+               generation, std::to_string(id) + "/" + std::to_string(points),
+               [&] {
+                 ReadSnapshot snap(db);
+                 require_trip_access(db, req.who, id);
+                 return trip_series(db, id, static_cast<std::size_t>(points));
+               });
          }});
   r.add({"GET", "/api/v1/trips/{id}/forces", Role::Driver, [c](const ApiRequest& req) {
            const auto id = path_id(req, "id");

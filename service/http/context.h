@@ -2,7 +2,10 @@
 // What every API handler may use: the store path, the config, and a read-only
 // SQLite connection of its own thread (WAL: readers never block or get blocked
 // by an ingest or a nightly batch).
+#include <atomic>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,13 +17,49 @@
 
 namespace ltd::http {
 
+// A freshness barrier for the projection generation: fresh(read) returns the
+// value of a read that began after fresh() was called, so it reflects every
+// commit completed before the call, and one read serves every caller that
+// arrived before it began. Reads run one at a time, each on the thread of one
+// of the callers; the others sleep on a futex (no mutex to queue on) and
+// take the published value from a seqlock.
+//
+// Why: with 64 server threads on 2 cores, one SQLite read transaction per
+// request (BEGIN, PRAGMA data_version, COMMIT) made the threads queue on
+// SQLite's shared-memory lock mutex of the WAL (held across a walk of every
+// connection and an fcntl) whenever its holder was preempted: p99 of a cached
+// feedback 28-71 ms against 15 ms with this barrier (docs/benchmarks.md).
+class GenerationWatch {
+ public:
+  std::string fresh(const std::function<std::string()>& read);
+  std::uint32_t reads() const { return finished_.load(); }  // reads published (tests)
+
+ private:
+  // 32-bit counters: std::atomic<uint32_t>::wait is a plain futex wait. They
+  // wrap after 2^32 reads; comparisons are modulo 2^32.
+  std::atomic<std::uint32_t> started_{0};   // reads begun
+  std::atomic<std::uint32_t> finished_{0};  // number of the latest read published
+  std::atomic<std::uint32_t> ended_{0};     // reads ended, published or not (waited on)
+  std::atomic<bool> running_{false};        // a read is in progress
+  // The latest value, NUL-padded, under a sequence lock (odd while written).
+  static constexpr std::size_t kWords = 8;
+  std::atomic<std::uint32_t> seq_{0};
+  std::atomic<std::uint64_t> words_[kWords] = {};
+};
+
 struct ApiContext {
   std::string db_path;
   ServerConfig config;
   std::string version;
+  std::shared_ptr<GenerationWatch> generations = std::make_shared<GenerationWatch>();
 
   // Read-only connection owned by the calling thread (opened on first use).
   store::Connection& reader() const;
+  // projection_generation() of the store as seen by a read transaction begun
+  // after this call began (through `generations`). An answer computed in a
+  // snapshot begun after this returns is never older than the value, so it
+  // may be cached under it.
+  std::string fresh_generation() const;
 };
 
 // Every route of /api/v1 (routes.cpp lists the registrations).

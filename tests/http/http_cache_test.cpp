@@ -131,6 +131,45 @@ TEST(ResponseCacheTest, ConcurrentRequestsForOneKeyComputeOnce) {
   EXPECT_EQ(n.load(), 1);
 }
 
+// Every caller gets the value of a read begun after its call (reads number
+// themselves), and concurrent callers share reads.
+TEST(GenerationWatchTest, EachCallerGetsAReadBegunAfterItsCall) {
+  ltd::http::GenerationWatch watch;
+  std::atomic<int> begun{0};
+  auto read = [&] {
+    const int n = ++begun;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    return std::to_string(n);
+  };
+  EXPECT_EQ(watch.fresh(read), "1");
+  EXPECT_EQ(watch.fresh(read), "2");
+  constexpr int kThreads = 16, kCalls = 200;
+  std::atomic<int> stale{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t)
+    threads.emplace_back([&] {
+      for (int i = 0; i < kCalls; ++i) {
+        const int before = begun.load();
+        const int got = std::stoi(watch.fresh(read));
+        if (got <= before) ++stale;
+      }
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(stale.load(), 0);
+  EXPECT_LT(begun.load(), 2 + kThreads * kCalls) << "concurrent callers share reads";
+  EXPECT_GT(begun.load(), 2 + kCalls - 1);
+}
+
+TEST(GenerationWatchTest, AFailedReadIsTheCallersErrorAndOthersReadAgain) {
+  ltd::http::GenerationWatch watch;
+  EXPECT_THROW(watch.fresh([]() -> std::string { throw std::runtime_error("store gone"); }),
+               std::runtime_error);
+  EXPECT_EQ(watch.fresh([] { return std::string("3/1/7/0"); }), "3/1/7/0");
+  // A value too long to share is still returned.
+  const std::string longer(100, 'x');
+  EXPECT_EQ(watch.fresh([&] { return longer; }), longer);
+}
+
 class GenerationTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -172,6 +211,18 @@ TEST_F(GenerationTest, ReaderSeesACommitOfAnotherConnection) {
   EXPECT_EQ(generation(), g1);
   complete_run();
   EXPECT_EQ(generation(), "2/0/0/0");
+}
+
+TEST_F(GenerationTest, FreshGenerationSeesEveryCommitBeforeTheCall) {
+  EXPECT_EQ(ctx_.fresh_generation(), "0/0/0/0");
+  complete_run();
+  EXPECT_EQ(ctx_.fresh_generation(), "1/0/0/0");
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 8; ++i)
+    threads.emplace_back([&] { EXPECT_EQ(ctx_.fresh_generation(), "1/0/0/0"); });
+  for (auto& t : threads) t.join();
+  complete_run();
+  EXPECT_EQ(ctx_.fresh_generation(), "2/0/0/0");
 }
 
 TEST_F(GenerationTest, SameValueOnAConnectionWithoutStatementCache) {
