@@ -54,62 +54,76 @@ double head_position_m(const engine::Simulator& sim) {
   return sim.state().position_m.front() + 0.5 * v.front().length_m;
 }
 
-CycleOutcome simulate_cycle(const engine::Simulator& start, const CycleDecision& d,
-                            const CycleContext& ctx, engine::Simulator* end) {
+CycleRun::CycleRun(const engine::Simulator& start, const CycleContext& ctx)
+    : ctx_(&ctx), sim_(start), overspeed_limit_(kInf) {
   const CyclePolicy& p = ctx.policy;
   const Constraints& k = ctx.constraints;
-  engine::Simulator sim = start;
-  const auto& vehicles = sim.setup().consist.vehicles;
-  const double half_head = 0.5 * vehicles.front().length_m;
-  const double half_tail = 0.5 * vehicles.back().length_m;
-  const double dt = sim.options().dt_s;
-  const long check_every = std::max(1L, std::lround(p.control_period_s / dt));
-
-  CycleOutcome o;
-  o.decision = d;
+  const auto& vehicles = sim_.setup().consist.vehicles;
+  half_head_ = 0.5 * vehicles.front().length_m;
+  half_tail_ = 0.5 * vehicles.back().length_m;
+  check_every_ = std::max(1L, std::lround(p.control_period_s / sim_.options().dt_s));
+  CycleOutcome& o = o_;
   o.t_b_s = o.t_cprime_s = o.t_c_s = o.t_cdprime_s = kNaN;
   o.pos_b_m = o.pos_c_m = o.speed_b_kmh = o.speed_c_kmh = kNaN;
   o.release_time_s = kNaN;
   o.recharge_needed_s = k.recharge_time_s
                             ? k.recharge_time_s(p.reduction_kpa)
                             : engine::EmpiricalAirBrake::recharge_time_s(p.reduction_kpa);
-  o.t_start_s = sim.time_s();
-  o.pos_start_m = head_position_m(sim);
-  o.speed_start_kmh = sim.state().speed_ms.front() * kKmh;
+  o.t_start_s = sim_.time_s();
+  o.pos_start_m = head_position_m(sim_);
+  o.speed_start_kmh = sim_.state().speed_ms.front() * kKmh;
   o.min_speed_kmh = o.max_speed_kmh = o.speed_start_kmh;
-  double max_overspeed = 0.0, overspeed_limit = kInf;
-  double max_t = 0.0, max_c = 0.0;
+  sim_.set_electric_brake_level(p.hold_eb_level);
+}
 
-  enum class Phase { kHold, kBraking, kReleased, kDone } phase = Phase::kHold;
-  bool cprime = false, cdprime = false, forced_release = false, timed_out = false;
-  sim.set_electric_brake_level(p.hold_eb_level);
-
-  for (long n = 0; phase != Phase::kDone; ++n) {
-    if (n % check_every == 0) {
+bool CycleRun::advance(const CycleDecision& d, const Stop& stop) {
+  const CycleContext& ctx = *ctx_;
+  const CyclePolicy& p = ctx.policy;
+  CycleOutcome& o = o_;
+  engine::Simulator& sim = sim_;
+  while (phase_ != Phase::kDone) {
+    if (n_ % check_every_ == 0) {
       const engine::TrainState& s = sim.state();
       const double t = sim.time_s();
       const double v = s.speed_ms.front() * kKmh;
-      const double head = s.position_m.front() + half_head;
-      const double tail = s.position_m.back() - half_tail;
+      const double head = s.position_m.front() + half_head_;
+      const double tail = s.position_m.back() - half_tail_;
+      // Stop before this check's bookkeeping, so a copy resumed with another
+      // decision performs the whole check as a run from the start would.
+      switch (stop.kind) {
+        case Stop::Kind::kNever:
+          break;
+        case Stop::Kind::kBrakeAt:
+          if (phase_ == Phase::kHold && v >= stop.v_kmh) return true;
+          break;
+        case Stop::Kind::kCprimeAt:
+          if (phase_ == Phase::kBraking && (v <= stop.v_kmh + p.cprime_lead_kmh ||
+                                            v <= stop.v_kmh || t - o.t_b_s > p.max_brake_s))
+            return true;
+          break;
+        case Stop::Kind::kNextAt:
+          if (phase_ == Phase::kReleased && head < ctx.scene_to_m && v >= stop.v_kmh) return true;
+          break;
+      }
       o.min_speed_kmh = std::min(o.min_speed_kmh, v);
       o.max_speed_kmh = std::max(o.max_speed_kmh, v);
       if (ctx.line) {
         const double lim = std::min(ctx.line->limit_kmh(head), ctx.line->limit_kmh(tail));
-        if (v - lim > max_overspeed) {
-          max_overspeed = v - lim;
-          overspeed_limit = lim;
+        if (v - lim > max_overspeed_) {
+          max_overspeed_ = v - lim;
+          overspeed_limit_ = lim;
         }
       }
       if (t - o.t_start_s > p.max_cycle_s) {
-        timed_out = true;
-        phase = Phase::kDone;
+        timed_out_ = true;
+        phase_ = Phase::kDone;
         break;
       }
-      switch (phase) {
+      switch (phase_) {
         case Phase::kHold:
           if (head >= ctx.scene_to_m) {
             o.ends_at_exit = true;
-            phase = Phase::kDone;
+            phase_ = Phase::kDone;
           } else if (v >= d.v_b_kmh) {
             o.applied = true;
             o.t_b_s = t;
@@ -117,19 +131,19 @@ CycleOutcome simulate_cycle(const engine::Simulator& start, const CycleDecision&
             o.speed_b_kmh = v;
             sim.brake(engine::BrakeCommand{engine::BrakeCommand::Kind::Service, p.reduction_kpa});
             sim.set_electric_brake_level(d.n_bc);
-            phase = Phase::kBraking;
+            phase_ = Phase::kBraking;
           }
           break;
         case Phase::kBraking:
-          if (!cprime && v <= d.v_c_kmh + p.cprime_lead_kmh) {
-            cprime = true;
+          if (!cprime_ && v <= d.v_c_kmh + p.cprime_lead_kmh) {
+            cprime_ = true;
             o.t_cprime_s = t;
             sim.set_electric_brake_level(d.n_cc);
           }
           if (v <= d.v_c_kmh || t - o.t_b_s > p.max_brake_s) {
-            forced_release = v > d.v_c_kmh;
-            if (!cprime) {
-              cprime = true;
+            forced_release_ = v > d.v_c_kmh;
+            if (!cprime_) {
+              cprime_ = true;
               o.t_cprime_s = t;
               sim.set_electric_brake_level(d.n_cc);
             }
@@ -138,56 +152,67 @@ CycleOutcome simulate_cycle(const engine::Simulator& start, const CycleDecision&
             o.pos_c_m = head;
             o.speed_c_kmh = v;
             sim.brake(engine::BrakeCommand{engine::BrakeCommand::Kind::Release, 0.0});
-            phase = Phase::kReleased;
+            phase_ = Phase::kReleased;
           }
           break;
         case Phase::kReleased:
-          if (!cdprime && t >= o.t_c_s + p.cdprime_after_s) {
-            cdprime = true;
+          if (!cdprime_ && t >= o.t_c_s + p.cdprime_after_s) {
+            cdprime_ = true;
             o.t_cdprime_s = t;
             sim.set_electric_brake_level(p.hold_eb_level);
           }
           if (head >= ctx.scene_to_m) {
             if (t >= o.t_c_s + p.release_window_s) {
               o.ends_at_exit = true;
-              phase = Phase::kDone;
+              phase_ = Phase::kDone;
             }
           } else if (v >= d.v_b_kmh) {  // next application D
             o.release_time_s = t - o.t_c_s;
-            phase = Phase::kDone;
+            phase_ = Phase::kDone;
           }
           break;
         case Phase::kDone:
           break;
       }
-      if (phase == Phase::kDone) break;
+      if (phase_ == Phase::kDone) break;
     }
     sim.step();
+    ++steps_;
     const auto f = sim.coupler_force_n();
     for (std::size_t c = 0; c < f.size(); ++c) {
-      if (f[c] > max_t) {
-        max_t = f[c];
+      if (f[c] > max_t_) {
+        max_t_ = f[c];
         o.max_tensile_coupler = static_cast<int>(c);
         o.max_tensile_t_s = sim.time_s();
-      } else if (-f[c] > max_c) {
-        max_c = -f[c];
+      } else if (-f[c] > max_c_) {
+        max_c_ = -f[c];
         o.max_compressive_coupler = static_cast<int>(c);
         o.max_compressive_t_s = sim.time_s();
       }
     }
+    ++n_;
   }
+  return false;
+}
 
-  o.t_end_s = sim.time_s();
-  o.pos_end_m = head_position_m(sim);
-  o.speed_end_kmh = sim.state().speed_ms.front() * kKmh;
-  o.max_tensile_kn = max_t / 1000.0;
-  o.max_compressive_kn = max_c / 1000.0;
+bool CycleRun::advance(const CycleDecision& d) { return advance(d, Stop{}); }
+
+CycleOutcome CycleRun::finish(const CycleDecision& d, engine::Simulator* end) const {
+  const CyclePolicy& p = ctx_->policy;
+  const Constraints& k = ctx_->constraints;
+  const ObjectiveWeights& w = ctx_->objective;
+  CycleOutcome o = o_;
+  o.decision = d;
+  o.t_end_s = sim_.time_s();
+  o.pos_end_m = head_position_m(sim_);
+  o.speed_end_kmh = sim_.state().speed_ms.front() * kKmh;
+  o.max_tensile_kn = max_t_ / 1000.0;
+  o.max_compressive_kn = max_c_ / 1000.0;
   o.t_run_s = o.t_end_s - o.t_start_s;
   o.distance_m = o.pos_end_m - o.pos_start_m;
-  o.t_goal_s = ctx.objective.t_goal_s * o.distance_m / ctx.objective.t_goal_length_m;
-  o.objective = ctx.objective.alpha1 * std::abs(o.t_run_s - o.t_goal_s) +
-                ctx.objective.alpha2 * o.max_tensile_kn +
-                ctx.objective.alpha3 * o.max_compressive_kn;
+  o.t_goal_s = w.t_goal_s * o.distance_m / w.t_goal_length_m;
+  o.objective =
+      w.alpha1 * std::abs(o.t_run_s - o.t_goal_s) + w.alpha2 * o.max_tensile_kn + w.alpha3 * o.max_compressive_kn;
 
   // Constraints of good practice (ltd-model §8) as penalties.
   auto violate = [&](const char* what, double value, double limit, double amount) {
@@ -201,7 +226,7 @@ CycleOutcome simulate_cycle(const engine::Simulator& start, const CycleDecision&
     if (n >= k.eb_full_level) violate("eb_full", n, k.eb_full_level, 100.0 * (n - k.eb_full_level));
   if (o.released && o.speed_c_kmh < k.min_release_kmh)
     violate("release_speed", o.speed_c_kmh, k.min_release_kmh, k.min_release_kmh - o.speed_c_kmh);
-  if (forced_release)
+  if (forced_release_)
     violate("release_not_reached", o.speed_c_kmh, d.v_c_kmh, o.speed_c_kmh - d.v_c_kmh);
   if (std::isfinite(o.release_time_s) && o.release_time_s < o.recharge_needed_s)
     violate("recharge", o.release_time_s, o.recharge_needed_s,
@@ -209,12 +234,19 @@ CycleOutcome simulate_cycle(const engine::Simulator& start, const CycleDecision&
   const double fmax = o.max_force_kn();
   if (fmax > k.coupler_limit_kn)
     violate("coupler_force", fmax, k.coupler_limit_kn, fmax - k.coupler_limit_kn);
-  if (max_overspeed > 0.0)
-    violate("speed_limit", overspeed_limit + max_overspeed, overspeed_limit, max_overspeed);
-  if (timed_out) violate("cycle_time", o.t_run_s, p.max_cycle_s, 1.0);
+  if (max_overspeed_ > 0.0)
+    violate("speed_limit", overspeed_limit_ + max_overspeed_, overspeed_limit_, max_overspeed_);
+  if (timed_out_) violate("cycle_time", o.t_run_s, p.max_cycle_s, 1.0);
   o.j = o.objective + o.penalty;
-  if (end) *end = std::move(sim);
+  if (end) *end = sim_;
   return o;
+}
+
+CycleOutcome simulate_cycle(const engine::Simulator& start, const CycleDecision& d,
+                            const CycleContext& ctx, engine::Simulator* end) {
+  CycleRun run(start, ctx);
+  run.advance(d);
+  return run.finish(d, end);
 }
 
 void to_json(nlohmann::json& j, const CycleDecision& d) {

@@ -127,6 +127,54 @@ struct CycleOutcome {
 CycleOutcome simulate_cycle(const engine::Simulator& start, const CycleDecision& d,
                             const CycleContext& ctx, engine::Simulator* end = nullptr);
 
+// The resumable state of one cycle simulation: simulate_cycle is
+// `CycleRun r(start, ctx); r.advance(d); return r.finish(d);`. A CycleRun is
+// copyable (a snapshot of the policy's state machine and the train), so runs
+// that share a prefix of master commands can share its simulation
+// (CycleEvaluator): advance() can stop at the first control check, before any
+// of its bookkeeping, at which a decision with another v_B or v_C would act
+// differently; resuming from that copy with that decision gives bit-identical
+// results to driving it from the start.
+class CycleRun {
+ public:
+  enum class Phase { kHold, kBraking, kReleased, kDone };
+  // Where advance() stops early (kNever: it runs the cycle to its end).
+  //  kBrakeAt:   in the hold phase, at the first check with head speed >= v_kmh
+  //              (the check at which a decision with v_B = v_kmh applies B);
+  //  kCprimeAt:  in the braking phase, at the first check at which a decision
+  //              with v_C = v_kmh reaches C' or C (speed <= v_C + lead or <= v_C,
+  //              or the max_brake_s guard);
+  //  kNextAt:    after the release, at the first check with the head inside the
+  //              scene and head speed >= v_kmh (where v_B = v_kmh ends the cycle at D).
+  struct Stop {
+    enum class Kind { kNever, kBrakeAt, kCprimeAt, kNextAt } kind = Kind::kNever;
+    double v_kmh = 0.0;
+  };
+
+  CycleRun(const engine::Simulator& start, const CycleContext& ctx);  // EB to the hold level
+  // Drives with decision `d` until `stop` or the end of the cycle; true when
+  // stopped by `stop` (the run can be resumed, with another decision that
+  // agrees with `d` on everything used so far), false when the cycle is over.
+  bool advance(const CycleDecision& d, const Stop& stop);
+  bool advance(const CycleDecision& d);  // to the end of the cycle
+  Phase phase() const { return phase_; }
+  long steps() const { return steps_; }  // steps integrated by this run and its ancestors
+  // Outcome of a finished run (constraints and objective for decision `d`);
+  // `end`, when given, receives the final state.
+  CycleOutcome finish(const CycleDecision& d, engine::Simulator* end = nullptr) const;
+
+ private:
+  const CycleContext* ctx_;
+  engine::Simulator sim_;
+  CycleOutcome o_;
+  Phase phase_ = Phase::kHold;
+  long n_ = 0, check_every_ = 1, steps_ = 0;
+  double half_head_ = 0.0, half_tail_ = 0.0;
+  double max_overspeed_ = 0.0, overspeed_limit_;
+  double max_t_ = 0.0, max_c_ = 0.0;
+  bool cprime_ = false, cdprime_ = false, forced_release_ = false, timed_out_ = false;
+};
+
 // Head (front of vehicle 0) line position of a simulator.
 double head_position_m(const engine::Simulator& sim);
 

@@ -95,9 +95,10 @@ SceneRecommendation optimize_scene(const engine::Simulator& search, const engine
     rec.cycle = k;
     GaOptions ga = options.ga;
     ga.seed = options.ga.seed + static_cast<std::uint64_t>(k);  // one stream per cycle
-    const engine::Simulator& snapshot = state;
-    rec.ga =
-        run_ga([&](Chromosome c) { return simulate_cycle(snapshot, ctx.decode(c), ctx).j; }, ga);
+    // Every evaluation starts from this cycle's start state (a snapshot).
+    const CycleEvaluator evaluator(state, ctx, options.share_prefixes);
+    rec.ga = run_ga([&](Chromosome c) { return evaluator.evaluate(c).j; }, ga);
+    rec.evaluation = evaluator.stats();
     rec.chromosome = rec.ga.best;
     engine::Simulator next = state;
     rec.outcome = simulate_cycle(state, ctx.decode(rec.chromosome), ctx, &next);

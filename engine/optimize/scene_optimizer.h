@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "engine/optimize/cycle.h"
+#include "engine/optimize/evaluator.h"
 #include "engine/optimize/ga.h"
 #include "engine/simulator.h"
 
@@ -36,6 +37,7 @@ struct CycleRecommendation {
   CycleOutcome outcome;                  // at the search dt
   std::optional<CycleOutcome> verified;  // the same decision at the verification dt
   GaResult ga;
+  CycleEvaluator::Stats evaluation;  // simulation work of the GA's evaluations
   double wall_s = 0.0;
   const CycleOutcome& reported() const { return verified ? *verified : outcome; }
 };
@@ -53,6 +55,9 @@ struct SceneRecommendation {
 struct SceneOptimizeOptions {
   GaOptions ga;
   int max_cycles = 10;
+  // Share the simulation of common command prefixes between chromosomes
+  // (CycleEvaluator; same results, fewer steps). false: each from the snapshot.
+  bool share_prefixes = true;
 };
 
 // `search` is the state at A simulated with the search dt; `verify` (optional)

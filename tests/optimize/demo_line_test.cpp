@@ -240,3 +240,83 @@ TEST(DemoLine, OptimisedManipulationLowersCouplerForceWithinConstraints) {
   EXPECT_LE(curve.back().best, curve.front().best);
   EXPECT_LT(curve.back().mean, curve.front().mean);
 }
+
+// Prefix sharing (CycleEvaluator) gives bit-identical outcomes to a plain
+// simulate_cycle from the snapshot, whatever the order of the requests (deep
+// branch points before shallow ones, repeats), for cycles ending at the exit
+// and at D, and when two threads share the snapshots.
+TEST(DemoLine, SharedPrefixEvaluationIsIdenticalToDirectSimulation) {
+  const Demo& d = demo();
+  // Genes (v_B, v_C, N_BC, N_CC): v_B 60 (B at once) and 73/75 (after a hold),
+  // several v_C of one (v_B, N_BC) group, lowest v_C first.
+  const std::vector<opt::Chromosome> cs = {
+      opt::make_chromosome(10, 1, 3, 6),   opt::make_chromosome(10, 12, 3, 6),
+      opt::make_chromosome(10, 7, 3, 2),   opt::make_chromosome(10, 7, 3, 14),
+      opt::make_chromosome(10, 15, 3, 6),  opt::make_chromosome(0, 7, 9, 9),
+      opt::make_chromosome(15, 2, 1, 11),  opt::make_chromosome(13, 10, 1, 4),
+      opt::make_chromosome(15, 9, 1, 11),  opt::make_chromosome(10, 1, 3, 6),
+      opt::make_chromosome(13, 0, 15, 15), opt::make_chromosome(13, 15, 15, 0),
+      // v_B 60, 65, 69 all apply B at once (entry ~69.8 km/h) and differ only
+      // at D; a high v_C and low EB levels make D happen inside the scene.
+      opt::make_chromosome(9, 15, 0, 0),   opt::make_chromosome(0, 15, 0, 0),
+      opt::make_chromosome(5, 15, 0, 0),   opt::make_chromosome(5, 7, 3, 2)};
+  std::vector<std::string> direct;
+  for (opt::Chromosome c : cs)
+    direct.push_back(
+        nlohmann::json(opt::simulate_cycle(*d.search, d.ctx.decode(c), d.ctx)).dump());
+
+  const opt::CycleEvaluator shared(*d.search, d.ctx);
+  std::vector<std::string> got(cs.size());
+  std::thread other([&] {
+    for (std::size_t i = 1; i < cs.size(); i += 2)
+      got[i] = nlohmann::json(shared.evaluate(cs[i])).dump();
+  });
+  for (std::size_t i = 0; i < cs.size(); i += 2)
+    got[i] = nlohmann::json(shared.evaluate(cs[i])).dump();
+  other.join();
+  for (std::size_t i = 0; i < cs.size(); ++i)
+    EXPECT_EQ(got[i], direct[i]) << "chromosome " << cs[i];
+  const auto st = shared.stats();
+  EXPECT_EQ(st.evaluations, static_cast<long>(cs.size()));
+  EXPECT_LT(st.steps, st.steps_direct);  // the prefixes were shared
+  std::printf("shared prefixes: %ld of %ld steps, %d snapshots\n", st.steps, st.steps_direct,
+              st.snapshots);
+
+  std::set<bool> at_d;  // both kinds of cycle end are covered
+  for (const std::string& o : got)
+    at_d.insert(!nlohmann::json::parse(o).at("ends_at_exit").get<bool>());
+  EXPECT_EQ(at_d.size(), 2u);
+
+  const opt::CycleEvaluator plain(*d.search, d.ctx, false);
+  EXPECT_EQ(nlohmann::json(plain.evaluate(cs[6])).dump(), direct[6]);
+  EXPECT_EQ(plain.stats().steps, plain.stats().steps_direct);
+}
+
+// The GA's result does not depend on the prefix sharing (same seed, same best
+// chromosome, curve and evaluation count).
+TEST(DemoLine, PrefixSharingDoesNotChangeTheGaResult) {
+  const Demo& d = demo();
+  opt::SceneOptimizeOptions so;
+  so.ga.population = 8;
+  so.ga.generations = 3;
+  so.ga.threads = 2;
+  so.ga.seed = 7;
+  so.max_cycles = 1;
+  const auto a = opt::optimize_scene(*d.search, nullptr, d.ctx, so);
+  so.share_prefixes = false;
+  const auto b = opt::optimize_scene(*d.search, nullptr, d.ctx, so);
+  ASSERT_EQ(a.cycles.size(), 1u);
+  ASSERT_EQ(b.cycles.size(), 1u);
+  const auto &x = a.cycles[0], &y = b.cycles[0];
+  EXPECT_EQ(x.chromosome, y.chromosome);
+  EXPECT_EQ(x.ga.evaluations, y.ga.evaluations);
+  ASSERT_EQ(x.ga.curve.size(), y.ga.curve.size());
+  for (std::size_t g = 0; g < x.ga.curve.size(); ++g) {
+    EXPECT_EQ(x.ga.curve[g].best, y.ga.curve[g].best);
+    EXPECT_EQ(x.ga.curve[g].mean, y.ga.curve[g].mean);
+    EXPECT_EQ(x.ga.curve[g].best_chromosome, y.ga.curve[g].best_chromosome);
+  }
+  EXPECT_EQ(nlohmann::json(x.outcome).dump(), nlohmann::json(y.outcome).dump());
+  EXPECT_LT(x.evaluation.steps, y.evaluation.steps);
+  EXPECT_EQ(x.evaluation.steps_direct, y.evaluation.steps);
+}
