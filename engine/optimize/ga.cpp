@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -67,15 +68,23 @@ void validate(const GaOptions& o) {
 }
 
 // Evaluates `todo` with up to `threads` workers; out[i] = objective(todo[i]).
+// Adds the section's wall time and the workers' idle time to *wall_s, *idle_s.
 void evaluate_parallel(const Objective& objective, const std::vector<Chromosome>& todo, int threads,
-                       std::vector<double>& out) {
+                       std::vector<double>& out, double* wall_s, double* idle_s) {
   out.assign(todo.size(), 0.0);
   if (todo.empty()) return;
   const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(threads), todo.size());
   std::atomic<std::size_t> next{0};
   std::exception_ptr error;
   std::mutex error_mutex;
-  auto work = [&]() {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point t0 = Clock::now();
+  std::vector<Clock::time_point> done(workers, t0);
+  auto work = [&](std::size_t w) {
+    struct Finish {
+      Clock::time_point& t;
+      ~Finish() { t = Clock::now(); }
+    } finish{done[w]};
     for (;;) {
       const std::size_t i = next.fetch_add(1);
       if (i >= todo.size()) return;
@@ -90,14 +99,20 @@ void evaluate_parallel(const Objective& objective, const std::vector<Chromosome>
     }
   };
   if (workers <= 1) {
-    work();
+    work(0);
   } else {
     std::vector<std::thread> pool;
     pool.reserve(workers - 1);
-    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
-    work();
+    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work, w);
+    work(0);
     for (std::thread& t : pool) t.join();
   }
+  const Clock::time_point t1 = Clock::now();
+  *wall_s += std::chrono::duration<double>(t1 - t0).count();
+  for (const Clock::time_point& t : done) *idle_s += std::chrono::duration<double>(t1 - t).count();
+  // Threads beyond the work available idle for the whole section.
+  *idle_s += static_cast<double>(static_cast<std::size_t>(threads) - workers) *
+             std::chrono::duration<double>(t1 - t0).count();
   if (error) std::rethrow_exception(error);
 }
 
@@ -147,7 +162,8 @@ GaResult run_ga(const Objective& objective, const GaOptions& o) {
         todo.push_back(c);
       }
     }
-    evaluate_parallel(objective, todo, o.threads, todo_value);
+    evaluate_parallel(objective, todo, o.threads, todo_value, &result.evaluation_wall_s,
+                      &result.idle_worker_s);
     for (std::size_t i = 0; i < todo.size(); ++i) {
       double v = todo_value[i];
       if (std::isnan(v)) v = std::numeric_limits<double>::infinity();

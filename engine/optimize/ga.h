@@ -73,6 +73,11 @@ struct GaResult {
   std::vector<GenerationStats> curve;  // one entry per generation
   int evaluations = 0;                 // distinct chromosomes evaluated
   int cache_hits = 0;                  // individuals answered by the cache
+  // Work split of the parallel evaluations, summed over the generations:
+  // wall time of the evaluation sections, and the time workers sat idle in
+  // them (done with the queue while another worker still evaluated).
+  double evaluation_wall_s = 0.0;
+  double idle_worker_s = 0.0;
 };
 
 // The objective is minimised. It must be safe to call concurrently from

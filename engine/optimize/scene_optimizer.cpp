@@ -60,6 +60,13 @@ engine::Simulator make_entry_state(const engine::TrainSetup& setup, const engine
   return sim;
 }
 
+engine::SimOptions default_search_options() {
+  engine::SimOptions o;
+  o.dt_s = 0.05;
+  o.predictor_evaluation = false;
+  return o;
+}
+
 bool SceneRecommendation::feasible() const {
   return std::all_of(cycles.begin(), cycles.end(),
                      [](const CycleRecommendation& c) { return c.reported().feasible(); });

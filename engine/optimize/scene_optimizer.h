@@ -31,6 +31,13 @@ engine::Simulator make_entry_state(const engine::TrainSetup& setup, const engine
                                    const engine::SimOptions& options, double scene_from_m,
                                    double entry_speed_kmh, double approach_m);
 
+// The GA's search step (docs/optimize.md "Step size"): Newmark dt 0.05 s
+// without the predictor sweep. On the demo 4 km cycle it recommends the same
+// manipulation as dt 0.02 s with the sweep (same forces at the fine step, 3
+// seeds) at about half the CPU time; the recommendation is re-run at the fine
+// step anyway.
+engine::SimOptions default_search_options();
+
 struct CycleRecommendation {
   int cycle = 0;
   Chromosome chromosome = 0;

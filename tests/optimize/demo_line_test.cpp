@@ -21,7 +21,7 @@ namespace eng = ltd::engine;
 
 namespace {
 
-constexpr double kSearchDt = 0.05;  // the GA's step (docs/optimize.md "Step size")
+const double kSearchDt = opt::default_search_options().dt_s;  // docs/optimize.md "Step size"
 constexpr double kFineDt = 0.005;   // fleet default (docs/engine.md "Step size")
 
 // The demo line file in travel coordinates (km posts increase along travel,
@@ -73,9 +73,7 @@ const Demo& demo() {
     d->ctx.scene_from_m = d->scene.from_m;
     d->ctx.scene_to_m = d->scene.to_m;
     const double approach = d->setup.consist.total_length_m() + 500.0;
-    eng::SimOptions s, f;
-    s.dt_s = kSearchDt;
-    s.predictor_evaluation = false;
+    eng::SimOptions s = opt::default_search_options(), f;
     f.dt_s = kFineDt;
     d->search.emplace(opt::make_entry_state(d->setup, d->line, s, d->scene.from_m, 70, approach));
     d->fine.emplace(opt::make_entry_state(d->setup, d->line, f, d->scene.from_m, 70, approach));
