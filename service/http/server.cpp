@@ -2,16 +2,24 @@
 #include "service/http/server.h"
 
 #include <httplib.h>
+#include <fcntl.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <cerrno>
 #include <chrono>
+#include <cstdio>
+#include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
+#include <memory>
 #include <mutex>
-#include <sstream>
+#include <shared_mutex>
+#include <thread>
+#include <unordered_map>
 
 namespace ltd::http {
 namespace fs = std::filesystem;
@@ -63,27 +71,141 @@ void enlarge_listen_backlog(int port) {
   }
 }
 
-void send(httplib::Response& res, const ApiResponse& a) {
+void send(httplib::Response& res, ApiResponse&& a) {
   res.status = a.status;
   for (const auto& [k, v] : a.headers) res.set_header(k, v);
-  res.set_content(a.body, a.content_type);
+  // What set_content does, without copying the body once more.
+  res.body = std::move(a.body);
+  res.set_header("Content-Type", a.content_type);
+}
+
+// The identity of a file's content as far as stat tells: any write, rename
+// over it or symlink change gives another value (mtime has ns resolution).
+struct FileStamp {
+  dev_t dev = 0;
+  ino_t ino = 0;
+  off_t size = -1;
+  std::int64_t mtime_ns = -1;
+  bool operator==(const FileStamp&) const = default;
+};
+FileStamp stamp_of(const struct stat& st) {
+  return {st.st_dev, st.st_ino, st.st_size,
+          static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
+}
+
+// Whole-file read through a descriptor; the stamp is taken before reading.
+bool read_file(const fs::path& p, std::string& out, FileStamp& stamp) {
+  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct stat st {};
+  bool ok = ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode);
+  if (ok) {
+    stamp = stamp_of(st);
+    out.clear();
+    out.reserve(static_cast<std::size_t>(st.st_size));
+    char buf[65536];
+    for (;;) {
+      const ssize_t n = ::read(fd, buf, sizeof buf);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) ok = false;
+      if (n <= 0) break;
+      out.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  ::close(fd);
+  return ok;
 }
 }  // namespace
 
+// Static files in memory: the web root is small (the dashboard, a charting
+// library) and was read from disk on every request. An entry is keyed by the
+// request path and holds the resolved file (inside the web root, checked when
+// the entry was made) and its stamp; every request stat()s the requested path
+// again (one syscall, following symlinks as the resolution does) and reads and
+// re-checks the file whenever the stamp differs, so a changed, replaced or
+// removed file is served as it is now. Files modified within the last 2 s are
+// not kept (a write within the same timestamp tick as our read would leave the
+// stamp unchanged), nor files over 8 MiB; at most 64 MiB in all.
+class StaticFileCache {
+ public:
+  struct Entry {
+    fs::path full;
+    FileStamp stamp;
+    std::shared_ptr<const std::string> body;
+    std::string mime;
+  };
+  static constexpr std::size_t kMaxFile = 8u << 20, kMaxTotal = 64u << 20;
+
+  std::shared_ptr<const Entry> find(const std::string& rel, const fs::path& requested) {
+    std::shared_ptr<const Entry> e;
+    {
+      std::shared_lock<std::shared_mutex> lock(mu_);
+      auto it = entries_.find(rel);
+      if (it == entries_.end()) return nullptr;
+      e = it->second;
+    }
+    struct stat st {};
+    if (::stat(requested.c_str(), &st) != 0 || !(stamp_of(st) == e->stamp)) {
+      erase(rel);
+      return nullptr;
+    }
+    return e;
+  }
+  void put(const std::string& rel, std::shared_ptr<const Entry> e) {
+    const auto age = std::chrono::system_clock::now().time_since_epoch() -
+                     std::chrono::nanoseconds(e->stamp.mtime_ns);
+    if (e->body->size() > kMaxFile || age < std::chrono::seconds(2)) return;
+    std::unique_lock<std::shared_mutex> lock(mu_);
+    auto it = entries_.find(rel);
+    if (it != entries_.end()) {
+      total_ -= it->second->body->size();
+      entries_.erase(it);
+    }
+    if (total_ + e->body->size() > kMaxTotal) return;
+    total_ += e->body->size();
+    entries_.emplace(rel, std::move(e));
+  }
+  void erase(const std::string& rel) {
+    std::unique_lock<std::shared_mutex> lock(mu_);
+    auto it = entries_.find(rel);
+    if (it == entries_.end()) return;
+    total_ -= it->second->body->size();
+    entries_.erase(it);
+  }
+
+ private:
+  std::shared_mutex mu_;
+  std::unordered_map<std::string, std::shared_ptr<const Entry>> entries_;
+  std::size_t total_ = 0;
+};
+
 struct Server::Impl {
+  using Entry = StaticFileCache::Entry;
   ServerOptions options;
   ServerConfig config;
   Router router;
   httplib::Server svr;
   fs::path root;
-  std::mutex log_mu;
+  StaticFileCache static_cache;
+  std::mutex run_mu;
+  bool stopped = false, run_called = false;
+  std::atomic<bool> run_done{false};
 
   void log(const httplib::Request& req, int status, double ms, const std::string& who) {
     if (!options.access_log) return;
-    std::lock_guard<std::mutex> lock(log_mu);
     // The path only: tokens travel in the Authorization header, never logged.
-    std::cerr << req.method << " " << req.path << " " << status << " " << ms << "ms " << who
-              << "\n";
+    // One write(2) of the whole line, no lock of ours: std::cerr under a mutex
+    // made one write per << (unbuffered), and a preempted holder stalled
+    // every other worker. Lines up to PIPE_BUF are not interleaved on a pipe.
+    char num[64];
+    std::snprintf(num, sizeof num, " %d %.3gms ", status, ms);
+    std::string line = req.method + " " + req.path + num + who + "\n";
+    for (std::size_t off = 0; off < line.size();) {
+      const ssize_t n = ::write(STDERR_FILENO, line.data() + off, line.size() - off);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      off += static_cast<std::size_t>(n);
+    }
   }
 
   void api(const httplib::Request& req, httplib::Response& res) {
@@ -110,8 +232,9 @@ struct Server::Impl {
       }
     }
     out.headers.emplace("Cache-Control", "no-store");
-    send(res, out);
-    log(req, out.status,
+    const int status = out.status;
+    send(res, std::move(out));
+    log(req, status,
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
         a.who.name.empty() ? "-" : a.who.name);
   }
@@ -122,16 +245,29 @@ struct Server::Impl {
     fs::path p = fs::path(rel).relative_path();
     for (const auto& part : p)
       if (part == ".." || part == ".") return send(res, error_response(404, "NotFound", "no such file"));
-    std::error_code ec;
-    fs::path full = fs::weakly_canonical(root / p, ec);
-    const std::string rs = root.string(), fsx = full.string();
-    if (ec || fsx.compare(0, rs.size(), rs) != 0 || !fs::is_regular_file(full, ec))
-      return send(res, error_response(404, "NotFound", "no such file"));
-    std::ifstream in(full, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
+    const fs::path requested = root / p;
+    auto entry = static_cache.find(rel, requested);
+    if (!entry) {
+      std::error_code ec;
+      fs::path full = fs::weakly_canonical(requested, ec);
+      const std::string rs = root.string(), fsx = full.string();
+      // Inside the web root: the root itself followed by a separator.
+      const bool inside = !ec && fsx.size() > rs.size() && fsx.compare(0, rs.size(), rs) == 0 &&
+                          (rs.back() == '/' || fsx[rs.size()] == '/');
+      if (!inside || !fs::is_regular_file(full, ec))
+        return send(res, error_response(404, "NotFound", "no such file"));
+      auto e = std::make_shared<Entry>();
+      auto body = std::make_shared<std::string>();
+      if (!read_file(full, *body, e->stamp))
+        return send(res, error_response(404, "NotFound", "no such file"));
+      e->full = full;
+      e->body = std::move(body);
+      e->mime = mime_type(full);
+      entry = e;
+      static_cache.put(rel, std::move(e));
+    }
     res.status = 200;
-    res.set_content(ss.str(), mime_type(full));
+    res.set_content(*entry->body, entry->mime);
   }
 };
 
@@ -195,9 +331,30 @@ int Server::bind() {
   return port;
 }
 
-void Server::run() { impl_->svr.listen_after_bind(); }
+// httplib's stop() does nothing until listen_after_bind() is running: a stop()
+// between run() being called and the accept loop starting was lost and run()
+// served on for ever (a test stopping a server it had just started hung).
+void Server::run() {
+  {
+    std::lock_guard<std::mutex> lock(impl_->run_mu);
+    if (impl_->stopped) return;
+    impl_->run_called = true;
+  }
+  impl_->svr.listen_after_bind();
+  impl_->run_done = true;
+}
 void Server::stop() {
-  if (impl_ && impl_->svr.is_running()) impl_->svr.stop();
+  if (!impl_) return;
+  bool called = false;
+  {
+    std::lock_guard<std::mutex> lock(impl_->run_mu);
+    impl_->stopped = true;
+    called = impl_->run_called;
+  }
+  if (!called) return;  // run() will not serve
+  while (!impl_->svr.is_running() && !impl_->run_done)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  if (impl_->svr.is_running()) impl_->svr.stop();
 }
 
 }  // namespace ltd::http

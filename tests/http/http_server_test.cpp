@@ -4,9 +4,14 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <thread>
+#include <vector>
 
 #include "service/http/context.h"
 #include "service/http/server.h"
@@ -180,6 +185,118 @@ TEST_F(HttpServerTest, StaticFilesOnlyFromTheWebRoot) {
     EXPECT_NE(e->status, 200) << evil;
     EXPECT_EQ(e->body.find("outside the web root"), std::string::npos) << evil;
   }
+}
+
+// Sets a file's mtime `seconds_ago` in the past (the static cache keeps only
+// files not modified within the last 2 s).
+void age(const fs::path& p, int seconds_ago) {
+  fs::last_write_time(p, fs::file_time_type::clock::now() - std::chrono::seconds(seconds_ago));
+}
+
+TEST_F(HttpServerTest, StaticFileCacheServesTheFileAsItIsNow) {
+  const fs::path f = dir_ / "web" / "data.json";
+  std::ofstream(f) << "version-1";
+  age(f, 3600);
+  auto c = client();
+  for (int i = 0; i < 3; ++i) {  // first read from disk, then from memory
+    auto r = c.Get("/data.json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+    EXPECT_EQ(r->body, "version-1");
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/json; charset=utf-8");
+  }
+  // Rewritten in place with the same size: the mtime differs.
+  std::ofstream(f) << "version-2";
+  age(f, 1800);
+  auto r = c.Get("/data.json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->body, "version-2");
+  // Replaced by another file (rename over it), mtime set back to the old one:
+  // another inode.
+  std::ofstream(dir_ / "web" / "tmp") << "version-3";
+  fs::rename(dir_ / "web" / "tmp", f);
+  age(f, 1800);
+  r = c.Get("/data.json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->body, "version-3");
+  // Modified just now: served fresh, also on the next requests.
+  std::ofstream(f) << "version-4, longer";
+  for (int i = 0; i < 2; ++i) {
+    r = c.Get("/data.json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->body, "version-4, longer");
+  }
+  fs::remove(f);
+  r = c.Get("/data.json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 404);
+}
+
+TEST_F(HttpServerTest, StaticFileReplacedByASymlinkOutOfTheRootIsRefused) {
+  const fs::path f = dir_ / "web" / "page.html";
+  std::ofstream(f) << "inside";
+  age(f, 3600);
+  auto c = client();
+  auto r = c.Get("/page.html");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->body, "inside");
+  fs::remove(f);
+  fs::create_symlink(dir_ / "secret.txt", f);
+  age(dir_ / "secret.txt", 3600);
+  r = c.Get("/page.html");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 404);
+  EXPECT_EQ(r->body.find("outside the web root"), std::string::npos);
+}
+
+TEST_F(HttpServerTest, StaticFileInASiblingDirectoryWithTheRootAsPrefixIsRefused) {
+  // <dir>/webx starts with the characters of the root <dir>/web.
+  fs::create_directories(dir_ / "webx");
+  std::ofstream(dir_ / "webx" / "s.txt") << "outside the web root";
+  fs::create_symlink(dir_ / "webx" / "s.txt", dir_ / "web" / "s.txt");
+  auto r = client().Get("/s.txt");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 404);
+  EXPECT_EQ(r->body.find("outside the web root"), std::string::npos);
+}
+
+// The access log: one line per request with method, path, status, time and
+// principal name, never the token.
+TEST_F(HttpServerTest, AccessLogLinesNameThePrincipalNeverTheToken) {
+  server_->stop();
+  thread_.join();
+  ltd::http::ServerOptions so;
+  so.port = 0;
+  so.web_root = (dir_ / "web").string();
+  so.access_log = true;
+  auto router = ltd::http::build_router(ctx_);
+  server_ = std::make_unique<ltd::http::Server>(so, ctx_.config, std::move(router));
+  port_ = server_->bind();
+  thread_ = std::thread([this] { server_->run(); });
+  const fs::path log = dir_ / "access.log";
+  const int saved = ::dup(2);
+  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND, 0600);
+  ASSERT_GE(fd, 0);
+  ::dup2(fd, 2);
+  {
+    auto c = client();
+    httplib::Headers h{{"Authorization", std::string("Bearer ") + kAnalystToken}};
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(c.Get("/api/v1/health?x=1", h));
+    ASSERT_TRUE(c.Get("/index.html"));
+  }
+  ::dup2(saved, 2);
+  ::close(saved);
+  ::close(fd);
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  ASSERT_EQ(lines.size(), 4u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(lines[i].rfind("GET /api/v1/health 200 ", 0), 0u) << lines[i];
+    EXPECT_NE(lines[i].find("ms analyst"), std::string::npos) << lines[i];
+    EXPECT_EQ(lines[i].find(kAnalystToken), std::string::npos);
+  }
+  EXPECT_EQ(lines[3].rfind("GET /index.html 200 ", 0), 0u) << lines[3];
 }
 
 TEST(ServerConfigTest, RejectsWeakOrIncompleteTokens) {
