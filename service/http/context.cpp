@@ -17,6 +17,9 @@ struct ReaderSlot {
   std::unique_ptr<StatementCache> statements;
 };
 thread_local std::vector<ReaderSlot> t_readers;
+// The GenerationWatch connection while this thread runs the watch's read.
+thread_local const store::Connection* t_watch_conn = nullptr;
+thread_local StatementCache* t_watch_statements = nullptr;
 }  // namespace
 
 store::Connection& ApiContext::reader() const {
@@ -30,6 +33,7 @@ store::Connection& ApiContext::reader() const {
 }
 
 StatementCache* statement_cache(const store::Connection& db) {
+  if (&db == t_watch_conn) return t_watch_statements;
   for (ReaderSlot& s : t_readers)
     if (s.conn.get() == &db) return s.statements.get();
   return nullptr;
@@ -40,6 +44,9 @@ bool at_least(std::uint32_t a, std::uint32_t b) {  // a >= b modulo 2^32
   return static_cast<std::int32_t>(a - b) >= 0;
 }
 }  // namespace
+
+GenerationWatch::GenerationWatch() = default;
+GenerationWatch::~GenerationWatch() = default;
 
 std::string GenerationWatch::fresh(const std::function<std::string()>& read) {
   // A read in progress now may have begun before this call: the next one is
@@ -98,10 +105,19 @@ std::string GenerationWatch::fresh(const std::function<std::string()>& read) {
 }
 
 std::string ApiContext::fresh_generation() const {
-  return generations->fresh([this] {
-    store::Connection& db = reader();
-    ReadSnapshot snap(db);
-    return projection_generation(db);
+  GenerationWatch& w = *generations;
+  return w.fresh([this, &w] {
+    if (!w.connection || w.connection->path() != db_path) {
+      w.statements.reset();
+      w.connection = std::make_unique<store::Connection>(db_path, /*read_only=*/true);
+      w.statements = std::make_unique<StatementCache>(*w.connection);
+    }
+    struct Scope {
+      Scope(const store::Connection* c, StatementCache* s) { t_watch_conn = c, t_watch_statements = s; }
+      ~Scope() { t_watch_conn = nullptr, t_watch_statements = nullptr; }
+    } scope(w.connection.get(), w.statements.get());
+    ReadSnapshot snap(*w.connection);
+    return projection_generation(*w.connection);
   });
 }
 

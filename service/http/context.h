@@ -29,10 +29,20 @@ namespace ltd::http {
 // SQLite's shared-memory lock mutex of the WAL (held across a walk of every
 // connection and an fcntl) whenever its holder was preempted: p99 of a cached
 // feedback 28-71 ms against 15 ms with this barrier (docs/benchmarks.md).
+class StatementCache;
+
 class GenerationWatch {
  public:
+  GenerationWatch();
+  ~GenerationWatch();
   std::string fresh(const std::function<std::string()>& read);
   std::uint32_t reads() const { return finished_.load(); }  // reads published (tests)
+
+  // For the read in progress only (one at a time, whichever thread runs it):
+  // a connection of its own, so no thread pays a cold connection (schema,
+  // page cache) while the others wait, and SQLite sees one reader here.
+  std::unique_ptr<store::Connection> connection;
+  std::unique_ptr<StatementCache> statements;
 
  private:
   // 32-bit counters: std::atomic<uint32_t>::wait is a plain futex wait. They
