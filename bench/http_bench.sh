@@ -18,8 +18,10 @@
 # scores are then computed for real over all of them (`ltdscore score
 # --refresh-only`). Sizes per trip, queries and JSON are those of real trips.
 #
-# Output: a markdown table (requests/s, p50, p99 from wrk --latency) on stdout;
-# figures are quoted in docs/benchmarks.md.
+# Output: a markdown table (requests/s, p50, p99 from wrk --latency) on stdout,
+# with the load average before and after; figures are quoted in
+# docs/benchmarks.md. The fixed-path rows are measured after one request has
+# computed the answer (the first, uncached answers are timed separately).
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 BUILD="$(cd "${1:-$ROOT/build}" && pwd)"
@@ -162,6 +164,7 @@ run() {  # label path [lua list]
   printf '| %s | %s | %s | %s | %s |\n' "$label" "$rps" "$p50" "$p99" "${errs:-none}"
 }
 echo "wrk -t$THREADS -c$CONNECTIONS -d$DURATION --latency; server --threads $SERVER_THREADS; $TRIPS trips, $DRIVERS replica drivers"
+echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg) ($(nproc) CPUs; the server's busy threads count too)"
 echo
 echo "| target | requests/s | p50 | p99 | errors |"
 echo "|---|---|---|---|---|"
@@ -171,3 +174,5 @@ run "series $SERIES" "$SERIES"
 run "static series.json (same bytes)" "/series.json"
 run "feedback, random driver of $(wc -l < "$WORK/drivers.txt")" "" "$WORK/drivers.txt"
 run "series, random trip of $(wc -l < "$WORK/trips.txt")" "" "$WORK/trips.txt"
+echo
+echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
