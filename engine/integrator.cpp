@@ -69,6 +69,10 @@ class NewmarkIntegrator final : public Integrator {
     const double* cap = s.friction_cap_n.data();
     const double dt2 = dt * dt;
 
+    // 0. A train standing still, held: see at_rest_step().
+    if (rest_fixed_point_ && at_rest_step(s)) return;
+    rest_fixed_point_ = false;
+
     // 1. Zhai's explicit predictor (ltd-model §6) and the explicit acceleration there.
     double* __restrict a1 = a1_.data();
     if (predictor_eval_) {
@@ -93,6 +97,7 @@ class NewmarkIntegrator final : public Integrator {
     // ~200 kN unbalanced; this solve removes most of it without a sweep).
     // Its residual is never taken as convergence.
     bool linear = !predictor_eval_ && have_tangents_;
+    const bool linear_used = linear;  // f0_ holds the start-of-step forces
     if (linear) std::copy(s.conn_force_n.begin(), s.conn_force_n.end(), f0_.begin());
     std::fill(mode_.begin(), mode_.end(), kSlide);
     newmark_state(s, dt);
@@ -139,7 +144,7 @@ class NewmarkIntegrator final : public Integrator {
           // F_c(i-1) - F_c(i) + drive (F_c(-1) = F_c(n-1) = 0).
           const double fo = drive[i] + (i > 0 ? cf[i - 1] : 0.0) - (i + 1 < n ? cf[i] : 0.0);
           fo_all[i] = fo;
-          if (decide) classify(i, v[i], fo, cap[i]);
+          if (decide) classify(i, v[i], a[i], fo, cap[i], m[i], stop_c0, stop_c1);
           double r;
           switch (mode_[i]) {
             case kSlide:
@@ -172,6 +177,15 @@ class NewmarkIntegrator final : public Integrator {
       }
     }
     have_tangents_ = true;
+    // A step that left every vehicle where it was, at rest, and whose sweep
+    // returned the forces it started from has reached the fixed point of the
+    // connection law at this state (the sweep is a pure function of memory,
+    // u and v, and the memory committed next is {these forces, this dx}).
+    bool still = linear_used;
+    for (std::size_t i = 0; i < n && still; ++i)
+      still = mode_[i] == kHold && u1_[i] == u[i] && v[i] == 0.0;
+    for (std::size_t j = 0; j + 1 < n && still; ++j) still = s.conn_force_n[j] == f0_[j];
+    rest_fixed_point_ = still;
 
     // 3. Commit.
     for (std::size_t i = 0; i < n; ++i) {
@@ -196,6 +210,28 @@ class NewmarkIntegrator final : public Integrator {
  private:
   enum Mode : unsigned char { kSlide = 0, kHold = 1, kStop = 2 };
   static constexpr int kModeIterations = 4;
+
+  // Every vehicle at rest, the connection forces at their fixed point (the
+  // last step moved nothing and its sweep returned the forces it started
+  // from): when friction holds every vehicle against the other forces of this
+  // step, the step changes nothing but the friction (no sweep, no solve; the
+  // same result the full step gives, HOLD rows: a = 0, u and v unchanged).
+  // Returns false (nothing written) when some vehicle breaks away.
+  bool at_rest_step(ChainSystem& s) {
+    const std::size_t n = s.size();
+    const double* cap = s.friction_cap_n.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (s.v_ms[i] != 0.0 || std::abs(other_force(s, i)) > cap[i]) return false;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      s.friction_n[i] = -other_force(s, i);
+      s.a_ms2[i] = 0.0;
+      s.a_prev_ms2[i] = 0.0;
+    }
+    ++stats_.steps;
+    ++stats_.rest_steps;
+    return true;
+  }
 
   static bool any_sign_change(std::size_t n, const double* __restrict v,
                               const double* __restrict v1) {
@@ -289,8 +325,14 @@ class NewmarkIntegrator final : public Integrator {
     }
   }
 
-  void classify(std::size_t i, double v0, double fo, double cap) {
-    if (mode_[i] == kStop) return;  // latched
+  // Mode of vehicle i for this step (see the class comment). A moving vehicle
+  // whose trial speed changes sign is stopped only when friction can stop it:
+  // the friction that the stop constraint needs, m·a_stop − F_other with
+  // a_stop the end-of-step acceleration that gives v(t+Δt) = 0, must be
+  // within the capacity. Otherwise (an early Newton iterate overshooting, a
+  // stiff drawbar pulling it on) it slides. A feasible STOP is latched.
+  void classify(std::size_t i, double v0, double a0, double fo, double cap, double m,
+                double stop_c0, double stop_c1) {
     if (v0 == 0.0) {
       if (std::abs(fo) <= cap) {
         mode_[i] = kHold;
@@ -301,7 +343,12 @@ class NewmarkIntegrator final : public Integrator {
       return;
     }
     dir_[i] = v0 > 0.0 ? -1.0 : 1.0;
-    mode_[i] = v1_[i] * v0 <= 0.0 ? kStop : kSlide;
+    if (mode_[i] == kStop || v1_[i] * v0 <= 0.0) {
+      const double a_stop = -(v0 + stop_c0 * a0) * stop_c1;
+      mode_[i] = std::abs(m * a_stop - fo) <= cap ? kStop : kSlide;
+    } else {
+      mode_[i] = kSlide;
+    }
   }
 
   double beta_, gamma_, psi_, phi_, tol_;
@@ -310,6 +357,7 @@ class NewmarkIntegrator final : public Integrator {
   std::vector<double> u1_, v1_, a1_, dir_, fo_, rhs_, scratch_, f0_;
   std::vector<unsigned char> mode_;
   bool have_tangents_ = false;
+  bool rest_fixed_point_ = false;
 };
 
 // Classic explicit fourth-order Runge–Kutta (handbook §II.H). Friction

@@ -59,6 +59,7 @@ struct IntegratorStats {
   long long iterations = 0;      // Newton solves (Newmark)
   long long not_converged = 0;   // steps that hit max_iterations (Newmark)
   double max_residual_n = 0.0;   // largest final unbalanced force of a step (Newmark)
+  long long rest_steps = 0;      // steps of a held train at rest, taken without a sweep
 };
 
 class Integrator {

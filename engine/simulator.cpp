@@ -465,7 +465,8 @@ const SimOptions& Simulator::options() const { return impl_->options; }
 
 Simulator::SolverStats Simulator::solver_stats() const {
   const IntegratorStats& st = impl_->integrator->stats();
-  return {st.steps, st.evaluations, st.iterations, st.not_converged, st.max_residual_n};
+  return {st.steps, st.evaluations, st.iterations, st.not_converged, st.max_residual_n,
+          st.rest_steps};
 }
 
 }  // namespace ltd::engine

@@ -122,6 +122,7 @@ class Simulator {
   struct SolverStats {
     long long steps = 0, evaluations = 0, iterations = 0, not_converged = 0;
     double max_residual_n = 0.0;
+    long long rest_steps = 0;  // held at rest, taken without a sweep (Newmark, no predictor)
   };
   SolverStats solver_stats() const;
   const SimOptions& options() const;

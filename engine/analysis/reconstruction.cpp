@@ -455,8 +455,11 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
     if (std::isnan(sim_t_exit) && !std::isnan(sim_t_enter)) {
       const double limit = span.t1 + kExitOverrun_s;
       auto no_row = [](std::size_t, double) {};
-      while (std::isnan(sim_t_exit) && run.now() < limit && !sim.stopped()) {
-        run.run_to(std::min(limit, run.now() + 1.0), no_row, on_step);
+      // Whole seconds past the recorded exit (run_to stops within a step of
+      // its target, so targets are counted, not compared with now()).
+      for (int k = 1; k <= static_cast<int>(kExitOverrun_s); ++k) {
+        if (!std::isnan(sim_t_exit) || sim.stopped()) break;
+        run.run_to(std::min(limit, span.t1 + k), no_row, on_step);
       }
     }
     out.max_tensile = tensile;

@@ -10,6 +10,8 @@
 #include <numbers>
 #include <vector>
 
+#include "engine/catalogue.h"
+#include "engine/consist.h"
 #include "engine/scenario.h"
 #include "engine/simulator.h"
 #include "engine/tridiagonal.h"
@@ -157,6 +159,59 @@ TEST(Integrators, MomentumConservedUnderInternalForces) {
     EXPECT_GT(max_force, 1e5) << integrator << ": the test must exercise the connections";
     EXPECT_NEAR(momentum(), p0, 1e-12 * std::abs(p0)) << integrator;
   }
+}
+
+// A train held at rest by its brakes on a grade: without the predictor sweep,
+// Newmark takes the held steps without a sweep once the connection forces are
+// at their fixed point (nothing moves, bit for bit), agrees with the run that
+// sweeps every step (predictor on), and lets the train go when the brake is
+// released: the whole train rolls, at the speed of the predictor run within
+// 3 %. (Before the STOP feasibility check, the run without the predictor
+// left 6 of 21 vehicles stopped every step by an overshooting early Newton
+// iterate, held by 1.3 MN drawbar forces: 0.33 instead of 2.96 m/s.)
+TEST(Integrators, HeldTrainAtRestStepsWithoutSweepsAndBreaksAway) {
+  TrainSetup setup;
+  setup.consist = parse_formation("HXD1 + 20*C80", Catalogue::builtin(), {.unit_size = 2});
+  struct Run {
+    std::vector<double> pos60, pos90;
+    double speed150 = 0.0;
+    Simulator::SolverStats held;
+  };
+  auto run = [&](bool predictor) {
+    SimOptions o;
+    o.dt_s = 0.05;
+    o.tolerance_n = 100.0;
+    o.predictor_evaluation = predictor;
+    Simulator sim(setup, flat_line(-12.0), o, {0.0, 5000.0});
+    sim.brake({BrakeCommand::Kind::Service, 140.0});
+    Run r;
+    sim.advance_to(60.0);
+    EXPECT_TRUE(sim.stopped());
+    r.pos60 = sim.state().position_m;
+    const auto st60 = sim.solver_stats();
+    sim.advance_to(90.0);
+    r.pos90 = sim.state().position_m;
+    r.held = sim.solver_stats();
+    r.held.steps -= st60.steps;
+    r.held.evaluations -= st60.evaluations;
+    r.held.rest_steps -= st60.rest_steps;
+    sim.brake({BrakeCommand::Kind::Release, 0.0});
+    sim.advance_to(150.0);
+    r.speed150 = sim.state().speed_ms.front();
+    return r;
+  };
+  const Run full = run(true), fast = run(false);
+  EXPECT_EQ(full.held.rest_steps, 0);
+  EXPECT_EQ(fast.held.rest_steps, fast.held.steps) << "every held step takes the shortcut";
+  EXPECT_EQ(fast.held.evaluations, 0);
+  EXPECT_EQ(fast.pos90, fast.pos60);  // held: nothing moves, bit for bit
+  EXPECT_EQ(full.pos90, full.pos60);
+  for (std::size_t i = 0; i < full.pos90.size(); ++i)
+    // The two runs take different Newton paths (100 N) while the train rolls
+    // ~17 m before the brakes hold it: they stop ~1 cm apart.
+    EXPECT_NEAR(fast.pos90[i], full.pos90[i], 0.02) << i;
+  EXPECT_GT(full.speed150, 0.5) << "the released train rolls down the grade";
+  EXPECT_NEAR(fast.speed150, full.speed150, 0.03 * full.speed150);
 }
 
 // For a linear system Newton converges in one solve: Newmark needs at most
