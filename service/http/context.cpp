@@ -106,9 +106,16 @@ std::string GenerationWatch::fresh(const std::function<std::string()>& read) {
 
 std::string ApiContext::fresh_generation() const {
   GenerationWatch& w = *generations;
+  // A copy of the context pointed at another store shares the watch: its
+  // values would be the other store's. Read directly (not shared) then.
+  std::call_once(w.path_once, [&] { w.path = db_path; });  // a lock-free check after the first
+  if (w.path != db_path) {
+    store::Connection& db = reader();
+    ReadSnapshot snap(db);
+    return projection_generation(db);
+  }
   return w.fresh([this, &w] {
-    if (!w.connection || w.connection->path() != db_path) {
-      w.statements.reset();
+    if (!w.connection) {
       w.connection = std::make_unique<store::Connection>(db_path, /*read_only=*/true);
       w.statements = std::make_unique<StatementCache>(*w.connection);
     }

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,8 @@ class GenerationWatch {
   // page cache) while the others wait, and SQLite sees one reader here.
   std::unique_ptr<store::Connection> connection;
   std::unique_ptr<StatementCache> statements;
+  std::string path;  // the store it watches (the first caller's)
+  std::once_flag path_once;
 
  private:
   // 32-bit counters: std::atomic<uint32_t>::wait is a plain futex wait. They

@@ -225,6 +225,16 @@ TEST_F(GenerationTest, FreshGenerationSeesEveryCommitBeforeTheCall) {
   EXPECT_EQ(ctx_.fresh_generation(), "2/0/0/0");
 }
 
+TEST_F(GenerationTest, ACopyOfTheContextOnAnotherStoreReadsItsOwnStore) {
+  EXPECT_EQ(ctx_.fresh_generation(), "0/0/0/0");
+  complete_run();
+  { ltd::store::Store s((dir_ / "other.db").string()); }
+  ltd::http::ApiContext other = ctx_;  // shares the GenerationWatch
+  other.db_path = (dir_ / "other.db").string();
+  EXPECT_EQ(other.fresh_generation(), "0/0/0/0");
+  EXPECT_EQ(ctx_.fresh_generation(), "1/0/0/0");
+}
+
 TEST_F(GenerationTest, SameValueOnAConnectionWithoutStatementCache) {
   ltd::store::Connection other(ctx_.db_path, true);
   EXPECT_EQ(ltd::http::statement_cache(other), nullptr);
