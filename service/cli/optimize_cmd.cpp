@@ -40,7 +40,7 @@ struct Opts {
   std::uint64_t seed = 1;
   bool json = false, no_verify = false;
   double entry_speed_kmh = 70.0, approach_m = -1.0, locotrol_delay_s = 2.5;
-  double search_dt_s = 0.02, dt_s = 0.005;
+  double search_dt_s = ltd::optimize::default_search_options().dt_s, dt_s = 0.005;
   double alpha1 = 10.0, alpha2 = 1.0, alpha3 = 1.0, t_goal_s = 300.0, t_goal_length_m = 4000.0;
   double hold_eb = 0.8, reduction_kpa = 50.0;
   std::vector<double> baseline{70.0, 31.0, 0.9, 0.9};
@@ -97,6 +97,8 @@ nlohmann::json options_json(const Opts& o, const opt::CycleContext& ctx,
           {"entry_speed_kmh", o.entry_speed_kmh},
           {"approach_m", o.approach_m},
           {"search_dt_s", o.search_dt_s},
+          {"search_predictor_evaluation", opt::default_search_options().predictor_evaluation},
+          {"search_tolerance_n", opt::default_search_options().tolerance_n},
           {"verify_dt_s", o.no_verify ? nlohmann::json(nullptr) : nlohmann::json(o.dt_s)},
           {"integrator", "newmark"},
           {"ga",
@@ -187,7 +189,9 @@ int run(const Opts& o) {
     const double approach =
         o.approach_m >= 0 ? o.approach_m : setup.consist.total_length_m() + 500.0;
 
-    ltd::engine::SimOptions search_opts;
+    // The GA search settings of the benchmark (docs/optimize.md "Step size"):
+    // no predictor sweep; the recommendation is re-run at --dt.
+    ltd::engine::SimOptions search_opts = opt::default_search_options();
     search_opts.dt_s = o.search_dt_s;
     ltd::engine::SimOptions fine_opts;
     fine_opts.dt_s = o.dt_s;
