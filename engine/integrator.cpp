@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "engine/simulator.h"
+#include "engine/tridiagonal.h"
 
 namespace ltd::engine {
 
@@ -274,55 +275,51 @@ class NewmarkIntegrator final : public Integrator {
     const double* __restrict k = s.conn_stiffness.data();
     const double* __restrict c = s.conn_damping.data();
     const unsigned char* __restrict mode = mode_.data();
-    double* __restrict rhs = rhs_.data();
-    double* __restrict cp = scratch_.data();
-    double kl = 0.0, c_prev = 0.0, r_prev = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double kr = i + 1 < n ? cdamp * c[i] + cstiff * k[i] : 0.0;
-      const bool slide = mode[i] == kSlide;
-      const double lo = slide ? -kl : 0.0;
-      const double up = slide ? -kr : 0.0;
-      const double inv = 1.0 / ((slide ? m[i] + kl + kr : 1.0) - lo * c_prev);
-      c_prev = up * inv;
-      cp[i] = c_prev;
-      r_prev = (rhs[i] - lo * r_prev) * inv;
-      rhs[i] = r_prev;
-      kl = kr;
-    }
-    const double* __restrict u = s.u_m.data();
-    const double* __restrict v = s.v_ms.data();
-    const double* __restrict a = s.a_ms2.data();
+    double kl = 0.0;  // γΔt C + βΔt² K of the connection ahead of row i
+    thomas_forward(
+        n,
+        [&](std::size_t i, double& lo, double& di, double& up) {
+          const double kr = i + 1 < n ? cdamp * c[i] + cstiff * k[i] : 0.0;
+          const bool slide = mode[i] == kSlide;  // else constraint row: Δa_i = rhs_i
+          lo = slide ? -kl : 0.0;
+          di = slide ? m[i] + kl + kr : 1.0;
+          up = slide ? -kr : 0.0;
+          kl = kr;
+        },
+        rhs_.data(), scratch_.data());
+    const NewmarkUpdate nu(s, dt, beta_, gamma_);
     double* __restrict a1 = a1_.data();
-    double* __restrict u1 = u1_.data();
-    double* __restrict v1 = v1_.data();
-    const double dt2 = dt * dt;
-    const double cu0 = (0.5 - beta_) * dt2, cu1 = beta_ * dt2;
-    const double cv0 = (1.0 - gamma_) * dt, cv1 = gamma_ * dt;
-    double x = 0.0;
-    for (std::size_t i = n; i-- > 0;) {
-      x = rhs[i] - (i + 1 < n ? cp[i] * x : 0.0);
+    thomas_backward(n, scratch_.data(), rhs_.data(), [&](std::size_t i, double x) {
       a1[i] += x;
-      u1[i] = u[i] + dt * v[i] + cu0 * a[i] + cu1 * a1[i];
-      v1[i] = v[i] + cv0 * a[i] + cv1 * a1[i];
-    }
+      nu.apply(i, a1[i], u1_.data(), v1_.data());
+    });
   }
 
-  // u, v at t+Δt from the trial a1 (Newmark's two formulas, ltd-model §6).
-  void newmark_state(const ChainSystem& s, double dt) {
-    const std::size_t n = s.size();
-    const double* __restrict u = s.u_m.data();
-    const double* __restrict v = s.v_ms.data();
-    const double* __restrict a = s.a_ms2.data();
-    const double* __restrict a1 = a1_.data();
-    double* __restrict u1 = u1_.data();
-    double* __restrict v1 = v1_.data();
-    const double dt2 = dt * dt;
-    const double cu0 = (0.5 - beta_) * dt2, cu1 = beta_ * dt2;
-    const double cv0 = (1.0 - gamma_) * dt, cv1 = gamma_ * dt;
-    for (std::size_t i = 0; i < n; ++i) {
-      u1[i] = u[i] + dt * v[i] + cu0 * a[i] + cu1 * a1[i];
-      v1[i] = v[i] + cv0 * a[i] + cv1 * a1[i];
+  // Newmark's two formulas (ltd-model §6): u, v at t+Δt from a trial a1.
+  struct NewmarkUpdate {
+    NewmarkUpdate(const ChainSystem& s, double dt, double beta, double gamma)
+        : u(s.u_m.data()),
+          v(s.v_ms.data()),
+          a(s.a_ms2.data()),
+          dt(dt),
+          cu0((0.5 - beta) * dt * dt),
+          cu1(beta * dt * dt),
+          cv0((1.0 - gamma) * dt),
+          cv1(gamma * dt) {}
+    void apply(std::size_t i, double a1, double* __restrict u1, double* __restrict v1) const {
+      u1[i] = u[i] + dt * v[i] + cu0 * a[i] + cu1 * a1;
+      v1[i] = v[i] + cv0 * a[i] + cv1 * a1;
     }
+    const double* __restrict u;
+    const double* __restrict v;
+    const double* __restrict a;
+    double dt, cu0, cu1, cv0, cv1;
+  };
+
+  // u, v at t+Δt from the trial a1 for every vehicle.
+  void newmark_state(const ChainSystem& s, double dt) {
+    const NewmarkUpdate nu(s, dt, beta_, gamma_);
+    for (std::size_t i = 0; i < s.size(); ++i) nu.apply(i, a1_[i], u1_.data(), v1_.data());
   }
 
   // Mode of vehicle i for this step (see the class comment). A moving vehicle
