@@ -52,6 +52,17 @@ class GeneratedFleet : public ::testing::Test {
 struct DemoLine {
   engine::LineProfile line;
   KmPostFrame frame;
+  // The analysis input of one parsed record file on this line.
+  TripInput input(const std::string& name, const ingest::ParsedFile& parsed) const {
+    TripInput in;
+    in.trip_id = name;
+    in.header = &parsed.header;
+    in.rows = parsed.rows;
+    in.line = &line;
+    in.line_id = "daqin-demo";
+    in.frame = frame;
+    return in;
+  }
 };
 DemoLine demo_line() {
   const auto def = store::parse_line_json(
@@ -66,8 +77,6 @@ DemoLine demo_line() {
 TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
   ASSERT_EQ(status_, 0) << "ltdscore generate failed";
   const DemoLine demo = demo_line();
-  const auto& line = demo.line;
-  const KmPostFrame& frame = demo.frame;
 
   int files = 0, cycles_checked = 0;
   for (const auto& entry : fs::directory_iterator(dir_)) {
@@ -81,14 +90,7 @@ TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
     ingest::ParseOptions po;
     po.file_name = name;
     const auto parsed = ingest::parse_lkj(slurp(entry.path()), po);
-    TripInput in;
-    in.trip_id = name;
-    in.header = &parsed.header;
-    in.rows = parsed.rows;
-    in.line = &line;
-    in.line_id = "daqin-demo";
-    in.frame = frame;
-    const auto a = analyze_trip(in);
+    const auto a = analyze_trip(demo.input(name, parsed));
 
     // Every application of the driver found, none invented.
     int truth_apps = 0, truth_tests = 0;
@@ -145,8 +147,6 @@ TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
 TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
   ASSERT_EQ(status_, 0) << "ltdscore generate failed";
   const DemoLine demo = demo_line();
-  const auto& line = demo.line;
-  const KmPostFrame& frame = demo.frame;
   std::vector<fs::path> records;
   for (const auto& e : fs::directory_iterator(dir_)) {
     if (!e.path().string().ends_with(".truth.json")) records.push_back(e.path());
@@ -165,13 +165,7 @@ TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
     engine::TrainSetup setup;
     setup.consist = engine::parse_formation(truth["formation"].get<std::string>(),
                                             engine::Catalogue::builtin());
-    TripInput in;
-    in.trip_id = name;
-    in.header = &parsed.header;
-    in.rows = parsed.rows;
-    in.line = &line;
-    in.line_id = "daqin-demo";
-    in.frame = frame;
+    TripInput in = demo.input(name, parsed);
     in.train = &setup;
     const auto a = analyze_trip(in, AnalysisOptions{});
     ASSERT_FALSE(a.scenes.empty());
