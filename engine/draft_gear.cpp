@@ -3,12 +3,15 @@
 #include "engine/draft_gear.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <utility>
 
 #include "embedded.h"
 #include "engine/fast_exp.h"
@@ -88,55 +91,14 @@ double gear_stroke(const std::vector<double>& stroke, const std::vector<double>&
   return lerp(force, stroke, f, 0.0, nullptr);
 }
 
-// Force vs connection gear stroke y (after the slack) of one edge curve of the
-// series pair: y(F) = x_front(F) + x_rear(F) + F/K_lock, exact on the union of
+// One edge curve of the series pair, force vs connection gear stroke y (after
+// the slack): y(F) = x_front(F) + x_rear(F) + F/K_lock, exact on the union of
 // both gears' force breakpoints; beyond both gears solid the slope is K_lock.
-// Evaluation is O(1): a uniform bucket table over y gives the segment at the
-// bucket start, and a short forward scan the segment of y (same numbers as a
-// binary search: each segment's slope is precomputed by the same formula).
-class EdgeCurve {
- public:
-  EdgeCurve() = default;
-  EdgeCurve(std::vector<double> y, std::vector<double> f, double k_lock)
-      : y_(std::move(y)), f_(std::move(f)), k_lock_(k_lock) {
-    const std::size_t n = y_.size();
-    slope_.resize(n - 1);
-    for (std::size_t k = 1; k < n; ++k) slope_[k - 1] = (f_[k] - f_[k - 1]) / (y_[k] - y_[k - 1]);
-    inv_width_ = static_cast<double>(kBuckets) / y_.back();
-    bucket_.resize(kBuckets);
-    std::size_t seg = 0;
-    for (std::size_t b = 0; b < kBuckets; ++b) {
-      const double y0 = static_cast<double>(b) / inv_width_;
-      while (seg + 2 < n && y_[seg + 1] <= y0) ++seg;
-      bucket_[b] = static_cast<std::uint32_t>(seg);
-    }
-  }
-  // f(y) and df/dy; y > 0.
-  [[gnu::always_inline]] double at(double y, double* slope) const {
-    if (y >= y_.back()) {
-      *slope = k_lock_;
-      return f_.back() + k_lock_ * (y - y_.back());
-    }
-    if (y <= 0.0) {
-      *slope = slope_[0];
-      return f_.front();
-    }
-    std::size_t b = static_cast<std::size_t>(y * inv_width_);
-    if (b >= kBuckets) b = kBuckets - 1;
-    std::size_t k = bucket_[b];
-    while (y_[k + 1] <= y) ++k;  // y < y_.back(): stops at the last segment
-    *slope = slope_[k];
-    return f_[k] + slope_[k] * (y - y_[k]);
-  }
-
- private:
-  static constexpr std::size_t kBuckets = 64;
-  std::vector<double> y_, f_, slope_;
-  std::vector<std::uint32_t> bucket_;
-  double k_lock_ = 0.0, inv_width_ = 0.0;
+struct EdgePoints {
+  std::vector<double> y, f;  // y ascending from 0, f(0) = 0
 };
 
-EdgeCurve series(const DraftGearType& a, const DraftGearType& b, bool loading, double k_lock) {
+EdgePoints series(const DraftGearType& a, const DraftGearType& b, bool loading, double k_lock) {
   const auto& fa = loading ? a.load_n : a.unload_n;
   const auto& fb = loading ? b.load_n : b.unload_n;
   std::vector<double> grid{0.0};
@@ -144,14 +106,89 @@ EdgeCurve series(const DraftGearType& a, const DraftGearType& b, bool loading, d
   grid.insert(grid.end(), fb.begin(), fb.end());
   std::sort(grid.begin(), grid.end());
   grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
-  std::vector<double> y, f;
+  EdgePoints c;
   for (double force : grid) {
-    f.push_back(force);
-    y.push_back(gear_stroke(a.stroke_m, fa, force) + gear_stroke(b.stroke_m, fb, force) +
-                force / k_lock);
+    c.f.push_back(force);
+    c.y.push_back(gear_stroke(a.stroke_m, fa, force) + gear_stroke(b.stroke_m, fb, force) +
+                  force / k_lock);
   }
-  return EdgeCurve(std::move(y), std::move(f), k_lock);
+  return c;
 }
+
+// Both edge curves of a pair on the union of their breakpoints. On segment k
+// (y0_k <= y < y0_{k+1}): f_load = fl0 + sl (y − y0), f_unload = fu0 + su (y − y0);
+// each slope is the slope of the curve's own segment there, each fl0 / fu0 the
+// curve's value at y0 (so the numbers are those of each curve alone, up to
+// rounding). The last segment runs on for ever at K_lock. One lookup serves
+// both edges and is branch-free: a uniform bucket table over y gives the
+// segment at the bucket start, then a fixed number of conditional increments
+// (the most breakpoints one bucket holds; buckets are refined until that is 1).
+class PairCurves {
+ public:
+  struct Segment {
+    double y0, fl0, sl, fu0, su;
+  };
+  PairCurves() = default;
+  PairCurves(const EdgePoints& load, const EdgePoints& unload, double k_lock) {
+    std::vector<double> ys = load.y;
+    ys.insert(ys.end(), unload.y.begin(), unload.y.end());
+    std::sort(ys.begin(), ys.end());
+    ys.erase(std::unique(ys.begin(), ys.end()), ys.end());
+    // Value and slope of curve c on the segment starting at y0.
+    auto on = [k_lock](const EdgePoints& c, double y0, double* slope) {
+      if (y0 >= c.y.back()) {
+        *slope = k_lock;
+        return c.f.back() + k_lock * (y0 - c.y.back());
+      }
+      const std::size_t j =
+          static_cast<std::size_t>(std::upper_bound(c.y.begin(), c.y.end(), y0) - c.y.begin()) -
+          1;
+      *slope = (c.f[j + 1] - c.f[j]) / (c.y[j + 1] - c.y[j]);
+      return c.f[j] + *slope * (y0 - c.y[j]);
+    };
+    for (double y0 : ys) {
+      Segment s{y0, 0, 0, 0, 0};
+      s.fl0 = on(load, y0, &s.sl);
+      s.fu0 = on(unload, y0, &s.su);
+      seg_.push_back(s);
+    }
+    seg_.push_back({std::numeric_limits<double>::infinity(), 0, 0, 0, 0});  // sentinel
+    y_last_ = ys.back();
+    // Buckets b = floor(min(y, y_last)·nb / y_last), 0..nb. A margin of 1e-9 y_last
+    // on each side of a bucket covers the rounding of that product.
+    const std::size_t n = ys.size();
+    for (std::size_t nb = 64;; nb *= 2) {
+      const double width = y_last_ / static_cast<double>(nb), margin = 1e-9 * y_last_;
+      bucket_.assign(nb + 1, static_cast<std::uint32_t>(n - 1));
+      scan_ = 0;
+      for (std::size_t b = 0; b < nb; ++b) {
+        const double lower = static_cast<double>(b) * width - margin;
+        const double upper = static_cast<double>(b + 1) * width + margin;
+        std::size_t k = 0;
+        while (k + 1 < n && ys[k + 1] <= lower) ++k;
+        std::size_t steps = 0;
+        while (k + 1 + steps < n && ys[k + 1 + steps] < upper) ++steps;
+        bucket_[b] = static_cast<std::uint32_t>(k);
+        scan_ = std::max(scan_, steps);
+      }
+      inv_width_ = static_cast<double>(nb) / y_last_;
+      if (scan_ <= 1 || nb >= 4096) break;
+    }
+  }
+  // The segment of stroke y > 0.
+  [[gnu::always_inline]] const Segment& at(double y) const {
+    const double yc = std::min(y_last_, y);  // NaN → y_last
+    std::size_t k = bucket_[static_cast<std::size_t>(yc * inv_width_)];
+    for (std::size_t i = 0; i < scan_; ++i) k += y >= seg_[k + 1].y0 ? 1 : 0;
+    return seg_[k];
+  }
+
+ private:
+  std::vector<Segment> seg_;
+  std::vector<std::uint32_t> bucket_;
+  std::size_t scan_ = 0;
+  double y_last_ = 0.0, inv_width_ = 0.0;
+};
 
 // Everything precomputed for one (front gear, rear gear, K_lock) combination.
 // The §2 parameters of a mixed pair are the mean of the two gears' values.
@@ -159,7 +196,7 @@ struct PairModel {
   const DraftGearType* front = nullptr;
   const DraftGearType* rear = nullptr;
   double k_lock = 0.0;
-  EdgeCurve load, unload;
+  PairCurves curves;
   double h1, h2, h3, h4, h5, inv_h5, vc, mu_s, mu_k;
   bool has_stick;      // vc > 0 and μs != μk (HM-1): stick = (vc − |dv|)·stick_slope below vc
   double stick_slope;  // (μs − μk) / vc
@@ -170,8 +207,8 @@ PairModel make_pair(const DraftGearType* front, const DraftGearType* rear, doubl
   m.front = front;
   m.rear = rear;
   m.k_lock = k_lock;
-  m.load = series(*front, *rear, true, k_lock);
-  m.unload = series(*front, *rear, false, k_lock);
+  m.curves = PairCurves(series(*front, *rear, true, k_lock), series(*front, *rear, false, k_lock),
+                        k_lock);
   auto mean = [&](double DraftGearType::*f) { return 0.5 * (front->*f + rear->*f); };
   m.h1 = mean(&DraftGearType::h1);
   m.h2 = mean(&DraftGearType::h2);
@@ -227,14 +264,9 @@ ConnectionForce drawbar_force(const ConnectionParams& p, double dx, double dv) {
   return {k * dx + c * dv, k, c};
 }
 
-// Gear-pair stroke after the slack (>= 0) and the side (+1 tension, −1 compression).
-double gear_stroke_of(double dx, double half_slack, double* side) {
-  *side = dx >= 0.0 ? 1.0 : -1.0;
-  return std::max(0.0, std::abs(dx) - half_slack);
-}
-
 // Connections of a bound set: drawbars (linear) and gear connections are kept
-// in two index lists, so the sweep has no per-connection kind test.
+// in separate index lists, the gear connections grouped by law variant (which
+// §2 terms their pair has), so the sweep has no per-connection kind test.
 struct BoundDrawbar {
   std::size_t k = 0;
   double stiffness = 0.0, damping = 0.0;
@@ -245,7 +277,8 @@ struct BoundGear {
   double half_slack = 0.0;
 };
 
-// A set of bound connections evaluated by `Law` (a static force function).
+// A set of bound connections evaluated by `Law`: Law::variant(pair) <
+// Law::kVariants picks the compile-time specialisation Law::eval<V, Tangents>.
 template <class Law>
 class BoundSet final : public ConnectionSet {
  public:
@@ -255,7 +288,8 @@ class BoundSet final : public ConnectionSet {
       if (p.drawbar) {
         drawbars_.push_back({k, p.locked_stiffness_n_per_m, p.drawbar_damping_n_s_per_m});
       } else {
-        gears_.push_back({k, &pairs_.get(p), 0.5 * p.slack_m});
+        const PairModel& pair = pairs_.get(p);
+        gears_[Law::variant(pair)].push_back({k, &pair, 0.5 * p.slack_m});
       }
     }
   }
@@ -270,32 +304,60 @@ class BoundSet final : public ConnectionSet {
         stiffness[b.k] = b.stiffness;
         damping[b.k] = b.damping;
       }
-      for (const BoundGear& b : gears_) {
-        const std::size_t k = b.k;
-        const ConnectionForce f = law_.template eval<true>(*b.pair, b.half_slack, mem[k],
-                                                           u[k] - u[k + 1], v[k] - v[k + 1]);
-        force[k] = f.force_n;
-        stiffness[k] = f.stiffness_n_per_m;
-        damping[k] = f.damping_n_s_per_m;
-      }
-    } else {
-      for (const BoundGear& b : gears_) {
-        const std::size_t k = b.k;
-        force[k] = law_.template eval<false>(*b.pair, b.half_slack, mem[k], u[k] - u[k + 1],
-                                             v[k] - v[k + 1])
-                       .force_n;
-      }
     }
+    sweep(std::make_index_sequence<Law::kVariants>{}, tangents, mem, u, v, force, stiffness,
+          damping);
   }
   std::size_t size() const override { return size_; }
 
  private:
+  template <std::size_t... V>
+  void sweep(std::index_sequence<V...>, bool tangents, const ConnectionMemory* mem,
+             const double* u, const double* v, double* force, double* stiffness,
+             double* damping) const {
+    if (tangents) {
+      (sweep_variant<V, true>(mem, u, v, force, stiffness, damping), ...);
+    } else {
+      (sweep_variant<V, false>(mem, u, v, force, stiffness, damping), ...);
+    }
+  }
+  template <std::size_t V, bool Tangents>
+  void sweep_variant(const ConnectionMemory* mem, const double* u, const double* v, double* force,
+                     double* stiffness, double* damping) const {
+    for (const BoundGear& b : gears_[V]) {
+      const std::size_t k = b.k;
+      const ConnectionForce f = law_.template eval<V, Tangents>(*b.pair, b.half_slack, mem[k],
+                                                                u[k] - u[k + 1], v[k] - v[k + 1]);
+      force[k] = f.force_n;
+      if constexpr (Tangents) {
+        stiffness[k] = f.stiffness_n_per_m;
+        damping[k] = f.damping_n_s_per_m;
+      }
+    }
+  }
+
   PairStore pairs_;
   std::vector<BoundDrawbar> drawbars_;
-  std::vector<BoundGear> gears_;
+  std::array<std::vector<BoundGear>, Law::kVariants> gears_;
   Law law_;
   std::size_t size_ = 0;
 };
+
+// Law::eval<V, true> for the variant of the pair: the one-connection path.
+template <class Law, std::size_t... V>
+ConnectionForce eval_any(const Law& law, const PairModel& m, double half_slack,
+                         const ConnectionMemory& mem, double dx, double dv,
+                         std::index_sequence<V...>) {
+  ConnectionForce out;
+  const std::size_t variant = Law::variant(m);
+  ((variant == V ? (out = law.template eval<V, true>(m, half_slack, mem, dx, dv), 0) : 0), ...);
+  return out;
+}
+template <class Law>
+ConnectionForce eval_one(const Law& law, const PairModel& m, double half_slack,
+                         const ConnectionMemory& mem, double dx, double dv) {
+  return eval_any(law, m, half_slack, mem, dx, dv, std::make_index_sequence<Law::kVariants>{});
+}
 
 // ------------------------------------------------------------ hysteresis
 
@@ -305,39 +367,54 @@ class BoundSet final : public ConnectionSet {
 // With Tangents, also the exact derivatives dF/d(dx), dF/d(dv) of the branch
 // the state is on (the one a small step away from the committed state stays
 // on), clamped at >= 0 for the implicit solver.
+// Variant bits: 1 steel friction (h3 > 0), 2 elastomer (h1 > 0), 4 stick (HM-1).
 struct HysteresisLaw {
-  template <bool Tangents>
+  static constexpr std::size_t kVariants = 8;
+  static std::size_t variant(const PairModel& m) {
+    return (m.h3 > 0.0 ? 1u : 0u) | (m.h1 > 0.0 ? 2u : 0u) | (m.has_stick ? 4u : 0u);
+  }
+  template <std::size_t V, bool Tangents>
   [[gnu::always_inline]] ConnectionForce eval(const PairModel& m, double half_slack,
                                               const ConnectionMemory& mem, double dx,
                                               double dv) const {
-    double side, side_prev;
-    const double y = gear_stroke_of(dx, half_slack, &side);
-    if (y <= 0.0) return {0.0, 0.0, 0.0};  // inside the slack: no contact, exactly zero force
-    const double y_prev_raw = gear_stroke_of(mem.dx_m, half_slack, &side_prev);
+    constexpr bool kSteel = (V & 1) != 0, kElastomer = (V & 2) != 0, kStick = (V & 4) != 0;
+    // Gear-pair stroke after the slack and the side (+1 tension, −1 compression).
+    const double y = std::abs(dx) - half_slack;
+    if (!(y > 0.0)) return {0.0, 0.0, 0.0};  // inside the slack: no contact, exactly zero force
+    const double side = std::copysign(1.0, dx);  // dx != 0 here
     // The committed state counts only on the same side and in contact; otherwise
     // the gear starts free (stroke 0, force 0).
-    const bool same = side_prev == side && y_prev_raw > 0.0;
-    const double yp = same ? y_prev_raw : 0.0;
+    const double y_prev = std::abs(mem.dx_m) - half_slack;
+    const bool same = y_prev > 0.0 && std::signbit(mem.dx_m) == std::signbit(dx);
+    const double yp = same ? y_prev : 0.0;
     const double fp = same ? std::max(0.0, side * mem.force_n) : 0.0;
     const double speed = std::abs(dv);
-    double stick = 0.0, dstick = 0.0;  // HM-1 stick and d(stick)/d(speed)
-    if (m.has_stick && speed < m.vc) {
-      stick = (m.vc - speed) * m.stick_slope;
-      dstick = -m.stick_slope;
+    const PairCurves::Segment& seg = m.curves.at(y);
+    const double fl = seg.fl0 + seg.sl * (y - seg.y0);
+    const double fu = seg.fu0 + seg.su * (y - seg.y0);
+    // Loading edge and its derivatives d/dy, d/d(speed).
+    double load_edge = fl, load_y = seg.sl, load_s = 0.0;
+    double unload_edge = fu, unload_y = seg.su, unload_s = 0.0;
+    if constexpr (kStick) {  // HM-1 stick: (vc − |dv|)·(μs − μk)/vc below vc
+      const double stick = std::max(0.0, m.vc - speed) * m.stick_slope;
+      const double dstick = speed < m.vc ? -m.stick_slope : 0.0;
+      load_edge += fl * stick;
+      load_y = seg.sl * (1.0 + stick);
+      load_s = fl * dstick;
+      const double unload_raw = fu - fu * stick;  // friction opposes both ways
+      unload_edge = std::max(0.0, unload_raw);
+      unload_y = unload_raw > 0.0 ? seg.su * (1.0 - stick) : 0.0;
+      unload_s = unload_raw > 0.0 ? -fu * dstick : 0.0;
     }
-    double sl, su;
-    const double fl = m.load.at(y, &sl);
-    double load_edge = fl + fl * stick;
-    double load_y = sl * (1.0 + stick), load_s = fl * dstick;  // d/dy, d/d(speed)
-    if (m.h3 > 0.0) {                                          // steel friction
+    if constexpr (kSteel) {
       const double e = m.h3 * fast_exp(y - m.h4 * speed);
       load_edge += e * fl;
       if constexpr (Tangents) {
-        load_y += e * (sl + fl);
+        load_y += e * (seg.sl + fl);
         load_s -= m.h4 * e * fl;
       }
     }
-    if (m.h1 > 0.0) {  // elastomer
+    if constexpr (kElastomer) {
       const double e = fast_exp(-m.h2 * y);
       load_edge += m.h1 * speed * (1.0 - e);
       if constexpr (Tangents) {
@@ -345,46 +422,50 @@ struct HysteresisLaw {
         load_s += m.h1 * (1.0 - e);
       }
     }
-    const double fu = m.unload.at(y, &su);
-    const double unload_raw = fu - fu * stick;  // friction opposes both ways
-    const double unload_edge = std::max(0.0, unload_raw);
-    const double unload_y = unload_raw > 0.0 ? su * (1.0 - stick) : 0.0;
-    const double unload_s = unload_raw > 0.0 ? -fu * dstick : 0.0;
-    const bool loading = y >= yp;
-    // Unloading never raises the force.
-    double edge, edge_y, edge_s;
-    if (loading) {
-      edge = load_edge, edge_y = load_y, edge_s = load_s;
-    } else if (unload_edge < fp) {
-      edge = unload_edge, edge_y = unload_y, edge_s = unload_s;
-    } else {
-      edge = fp, edge_y = 0.0, edge_s = 0.0;
-    }
+    // Target edge: the loading edge when loading; when unloading the unloading
+    // edge, which never raises the force (min with F_prev). The conditions below
+    // flip unpredictably between Newton iterates (loading vs unloading, locked or
+    // not), so each is a select of computed values (compiled branch-free).
     const double dy = y - yp;
+    const bool loading = dy >= 0.0;
+    const double edge = loading ? load_edge : std::min(fp, unload_edge);
     const double w = fast_exp(-std::abs(dy) * m.inv_h5);
     double f = edge + (fp - edge) * w;
     double f_y = 0.0, f_s = 0.0;
     if constexpr (Tangents) {
-      f_y = edge_y * (1.0 - w) - (fp - edge) * w * m.inv_h5 * (loading ? 1.0 : -1.0);
+      const double edge_y = loading ? load_y : (unload_edge < fp ? unload_y : 0.0);
+      const double edge_s = loading ? load_s : (unload_edge < fp ? unload_s : 0.0);
+      const double lag_y = (fp - edge) * w * m.inv_h5;
+      f_y = edge_y * (1.0 - w) - (loading ? lag_y : -lag_y);
       f_s = edge_s * (1.0 - w);
     }
-    // Locking correction: (f − fp) / dy > K_lock, written without the division.
-    if ((dy > 0.0 && f - fp > m.k_lock * dy) || (dy < 0.0 && f - fp < m.k_lock * dy)) {
-      f = fp + m.k_lock * dy;
-      f_y = m.k_lock, f_s = 0.0;
+    // Locking correction: (f − fp) / dy > K_lock, i.e. dy·(f − fp − K_lock·dy) > 0.
+    // (Often active at small steps, where the Fancher slope (edge − fp)/h5
+    // exceeds K_lock.)
+    const double locked = m.k_lock * dy;
+    const bool lock = dy * ((f - fp) - locked) > 0.0;
+    f = lock ? fp + locked : f;
+    if constexpr (Tangents) {
+      f_y = lock ? m.k_lock : f_y;
+      f_s = lock ? 0.0 : f_s;
     }
     // The lagged force stays inside the band [unloading edge, loading edge]: where
     // the two edges meet (below the preloads, both are K_lock·y) a lag on either
     // side would make the loop run backwards and create energy.
-    if (loading) {
-      if (unload_edge > f) f = unload_edge, f_y = unload_y, f_s = unload_s;
-    } else if (load_edge < f) {
-      f = load_edge, f_y = load_y, f_s = load_s;
+    const double lower = loading ? unload_edge : 0.0;
+    const double upper = loading ? std::numeric_limits<double>::infinity() : load_edge;
+    const bool up = f < lower, down = f > upper;
+    f = std::min(std::max(f, lower), upper);
+    if constexpr (Tangents) {
+      f_y = up ? unload_y : (down ? load_y : f_y);
+      f_s = up ? unload_s : (down ? load_s : f_s);
     }
     if (f <= 0.0) return {0.0, 0.0, 0.0};
-    // F = side·f(y, |dv|), y = side·dx − slack/2: dF/d(dx) = f_y, dF/d(dv) = side·sign(dv)·f_s.
-    const double sv = dv >= 0.0 ? 1.0 : -1.0;
-    return {side * f, std::max(0.0, f_y), std::max(0.0, side * sv * f_s)};
+    // F = side·f(y, |dv|), y = side·dx − slack/2: dF/d(dx) = f_y, dF/d(dv) = side·sign(dv)·f_s
+    // (sign(±0) = +1: −0 + 0 is +0).
+    const double sv = std::copysign(1.0, dv + 0.0);
+    const double c = side * sv * f_s;
+    return {side * f, f_y > 0.0 ? f_y : 0.0, c > 0.0 ? c : 0.0};
   }
 };
 
@@ -393,7 +474,7 @@ class HysteresisModel final : public ConnectionModel {
   ConnectionForce evaluate(const ConnectionParams& p, const ConnectionMemory& committed, double dx,
                            double dv) const override {
     if (p.drawbar) return drawbar_force(p, dx, dv);
-    return HysteresisLaw{}.eval<true>(cache_.get(p), 0.5 * p.slack_m, committed, dx, dv);
+    return eval_one(HysteresisLaw{}, cache_.get(p), 0.5 * p.slack_m, committed, dx, dv);
   }
   std::string name() const override { return "hysteresis"; }
   std::shared_ptr<const ConnectionSet> bind(std::vector<ConnectionParams> params) const override {
@@ -408,14 +489,17 @@ class HysteresisModel final : public ConnectionModel {
 
 struct LookupLaw {
   double v_eps = 1e-3;
-  template <bool Tangents>
+  static constexpr std::size_t kVariants = 1;
+  static std::size_t variant(const PairModel&) { return 0; }
+  template <std::size_t, bool>
   ConnectionForce eval(const PairModel& m, double half_slack, const ConnectionMemory&, double dx,
                        double dv) const {
-    double side;
-    const double y = gear_stroke_of(dx, half_slack, &side);
+    const double side = dx >= 0.0 ? 1.0 : -1.0;
+    const double y = std::max(0.0, std::abs(dx) - half_slack);
     if (y <= 0.0) return {0.0, 0.0, 0.0};
-    double sl, su;
-    const double fl = m.load.at(y, &sl), fu = m.unload.at(y, &su);
+    const PairCurves::Segment& seg = m.curves.at(y);
+    const double sl = seg.sl, su = seg.su;
+    const double fl = seg.fl0 + sl * (y - seg.y0), fu = seg.fu0 + su * (y - seg.y0);
     const double cm = 0.5 * (fl + fu), ca = 0.5 * (fl - fu);    // magnitudes
     const double kcm = 0.5 * (sl + su), kca = 0.5 * (sl - su);  // d/dy
     if (std::abs(dv) >= v_eps) {
@@ -433,7 +517,7 @@ class LookupModel final : public ConnectionModel {
   ConnectionForce evaluate(const ConnectionParams& p, const ConnectionMemory& mem, double dx,
                            double dv) const override {
     if (p.drawbar) return drawbar_force(p, dx, dv);
-    return LookupLaw{v_eps_}.eval<true>(cache_.get(p), 0.5 * p.slack_m, mem, dx, dv);
+    return eval_one(LookupLaw{v_eps_}, cache_.get(p), 0.5 * p.slack_m, mem, dx, dv);
   }
   std::string name() const override { return "lookup"; }
   std::shared_ptr<const ConnectionSet> bind(std::vector<ConnectionParams> params) const override {

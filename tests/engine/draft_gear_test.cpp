@@ -249,6 +249,99 @@ TEST(DraftGear, LookupModelFormula) {
   }
 }
 
+// The bound pair table (both edge curves on the union of their breakpoints,
+// bucket index) against the bisection reference, for every ordered pair of the
+// built-in gears and strokes from the preload region to past solid, through the
+// lookup model (its force at |dv| >= v_eps is exactly the loading or the
+// unloading edge). Tolerance 1e-3 N: the bisection's resolution.
+TEST(DraftGear, PairCurvesMatchTheReferenceForEveryPair) {
+  auto model = make_lookup_model();
+  const char* ids[] = {"MT-2", "MT-3", "HM-1", "QKX100"};
+  for (const char* a : ids) {
+    for (const char* b : ids) {
+      const DraftGearType& ga = DraftGearType::builtin(a);
+      const DraftGearType& gb = DraftGearType::builtin(b);
+      const ConnectionParams p = params(ga, gb);
+      for (double y = 1e-5; y < 0.2; y += 0.9e-3) {
+        const double dx = kSlack / 2 + y;
+        EXPECT_NEAR(model->evaluate(p, {}, dx, 0.2).force_n, pair_f(ga, gb, true, y), 1e-3)
+            << a << "+" << b << " y " << y;
+        EXPECT_NEAR(model->evaluate(p, {}, dx, -0.2).force_n, pair_f(ga, gb, false, y), 1e-3)
+            << a << "+" << b << " y " << y;
+      }
+    }
+  }
+}
+
+// Breakpoints closer than a bucket of the default index (1 µm apart here) make
+// the table refine its buckets; lookups on both sides of them stay exact.
+TEST(DraftGear, CloseBreakpointsAreLookedUpExactly) {
+  DraftGearType g = without_extras(DraftGearType::builtin("MT-2"));
+  g.id = "close";
+  g.stroke_m = {0.0, 0.020, 0.020001, 0.083};
+  g.load_n = {100e3, 600e3, 600.5e3, 2000e3};
+  g.unload_n = {20e3, 120e3, 120.1e3, 400e3};
+  g.max_stroke_m = 0.083;
+  auto model = make_lookup_model();
+  const ConnectionParams p = params(g, g);
+  for (double y : {0.0399, 0.04, 0.04001, 0.040001, 0.0400015, 0.040002, 0.0401, 0.1, 0.17, 0.3}) {
+    EXPECT_NEAR(model->evaluate(p, {}, kSlack / 2 + y, 0.2).force_n, pair_f(g, g, true, y), 1e-3)
+        << y;
+    EXPECT_NEAR(model->evaluate(p, {}, kSlack / 2 + y, -0.2).force_n, pair_f(g, g, false, y), 1e-3)
+        << y;
+  }
+}
+
+// The bound set of a train (drawbars and gear connections of every law
+// variant: steel, elastomer, mixed, HM-1 stick) gives, connection by
+// connection, the very numbers of the one-connection path.
+TEST(DraftGear, BoundSetMatchesTheOneConnectionPath) {
+  const char* ids[] = {"MT-2", "MT-3", "HM-1", "QKX100"};
+  std::vector<ConnectionParams> ps;
+  for (int i = 0; i < 48; ++i) {
+    ConnectionParams p = params(DraftGearType::builtin(ids[i % 4]),
+                                DraftGearType::builtin(ids[(i / 4) % 4]));
+    p.drawbar = i % 7 == 3;
+    ps.push_back(p);
+  }
+  std::uint64_t seed = 99;
+  auto rnd = [&] {
+    seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(seed >> 11) * 0x1.0p-53;
+  };
+  for (auto& model : {make_hysteresis_model(), make_lookup_model()}) {
+    const auto set = model->bind(ps);
+    ASSERT_EQ(set->size(), ps.size());
+    for (int trial = 0; trial < 200; ++trial) {
+      std::vector<double> u(ps.size() + 1), v(ps.size() + 1);
+      std::vector<ConnectionMemory> mem(ps.size());
+      for (std::size_t i = 0; i <= ps.size(); ++i) {
+        u[i] = -0.05 * static_cast<double>(i) + (rnd() - 0.5) * 0.3;
+        v[i] = (rnd() - 0.5) * (trial % 2 ? 0.03 : 1.0);
+      }
+      for (std::size_t k = 0; k < ps.size(); ++k) {
+        const double dx = u[k] - u[k + 1] + (rnd() - 0.5) * 2e-3;
+        mem[k] = {model->evaluate(ps[k], {}, dx, v[k] - v[k + 1]).force_n, dx};
+      }
+      for (bool tangents : {true, false}) {
+        std::vector<double> f(ps.size(), -1.0), k(ps.size(), -1.0), c(ps.size(), -1.0);
+        set->evaluate(mem.data(), u.data(), v.data(), tangents, f.data(), k.data(), c.data());
+        for (std::size_t j = 0; j < ps.size(); ++j) {
+          const ConnectionForce one =
+              model->evaluate(ps[j], mem[j], u[j] - u[j + 1], v[j] - v[j + 1]);
+          ASSERT_EQ(f[j], one.force_n) << model->name() << " connection " << j;
+          if (tangents) {
+            ASSERT_EQ(k[j], one.stiffness_n_per_m) << model->name() << " connection " << j;
+            ASSERT_EQ(c[j], one.damping_n_s_per_m) << model->name() << " connection " << j;
+          } else {
+            ASSERT_EQ(k[j], -1.0);  // untouched without tangents
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(DraftGear, SeriesPairDoublesStroke) {
   const DraftGearType& g = DraftGearType::builtin("MT-2");
   auto model = make_lookup_model();
@@ -333,9 +426,10 @@ TEST(DraftGear, AnalyticTangentsMatchFiniteDifferences) {
                              (sv * 1e-7);
             const double c2 = (model->evaluate(p, mem, dx, dv + sv * 2e-7).force_n - f.force_n) /
                               (sv * 2e-7);
-            if (std::abs(c - c2) <= 0.01 * std::max(std::abs(c), 1e3))
+            if (std::abs(c - c2) <= 0.01 * std::max(std::abs(c), 1e3)) {
               EXPECT_NEAR(f.damping_n_s_per_m, std::max(0.0, c), 0.005 * std::abs(c) + 10.0)
                   << id << " dx " << dx << " dv " << dv;
+            }
           }
         }
         mem = {f.force_n, dx};
