@@ -1,10 +1,12 @@
 // The nightly batch on a fleet: trips per minute and where the time goes.
 //
 //   score_bench --fleet DIR [--replicate K] [--jobs N] [--line NAME|FILE] [--dt S]
-//               [--no-calibrate] [--json]
+//               [--tolerance N] [--no-calibrate] [--keep-db FILE] [--json]
 //
-// --dt / --no-calibrate change the reconstruction options (default: the
-// analysis defaults, i.e. what `ltdscore score` runs) to show their cost.
+// --dt / --tolerance / --no-calibrate change the reconstruction options
+// (default: the analysis defaults, i.e. what `ltdscore score` runs) to show
+// their cost; --keep-db copies the scored store to FILE, so runs with
+// different options can be compared scene by scene (tools/compare_runs.py).
 //
 // Ingests every LKJ export of DIR (e.g. `ltdscore generate --out DIR`) into a
 // fresh temp store, K times (copy k > 0 gets driver id <id>-k on its 司机号
@@ -69,7 +71,8 @@ int main(int argc, char** argv) {
   std::string fleet, line = "daqin-demo";
   int replicate = 1, jobs = 2;
   bool json = false, calibrate = true;
-  double dt_s = 0.0;
+  double dt_s = 0.0, tolerance_n = 0.0;
+  std::string keep_db;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -85,10 +88,12 @@ int main(int argc, char** argv) {
     else if (a == "--line") line = next();
     else if (a == "--json") json = true;
     else if (a == "--dt") dt_s = std::stod(next());
+    else if (a == "--tolerance") tolerance_n = std::stod(next());
+    else if (a == "--keep-db") keep_db = next();
     else if (a == "--no-calibrate") calibrate = false;
     else {
       std::cerr << "usage: score_bench --fleet DIR [--replicate K] [--jobs N] [--line NAME|FILE] "
-                   "[--dt S] [--no-calibrate] [--json]\n";
+                   "[--dt S] [--tolerance N] [--no-calibrate] [--keep-db FILE] [--json]\n";
       return 2;
     }
   }
@@ -134,6 +139,7 @@ int main(int argc, char** argv) {
     o.jobs = jobs;
     o.engine_version = "bench";
     if (dt_s > 0.0) o.analysis.reconstruction.dt_s = dt_s;  // else the analysis default
+    if (tolerance_n > 0.0) o.analysis.reconstruction.tolerance_n = tolerance_n;
     o.analysis.reconstruction.calibrate = calibrate;
     o.progress = [](std::int64_t done, std::int64_t total, std::int64_t, double wall) {
       std::fprintf(stderr, "\rscore: %lld/%lld  %.0f s", static_cast<long long>(done),
@@ -206,6 +212,13 @@ int main(int argc, char** argv) {
     rc = 3;
   }
   std::error_code ec;
+  if (!keep_db.empty() && rc != 3) {  // the store is closed (checkpointed) here
+    fs::copy_file(db, keep_db, fs::copy_options::overwrite_existing, ec);
+    if (ec) {
+      std::cerr << "score_bench: --keep-db " << keep_db << ": " << ec.message() << "\n";
+      rc = 3;
+    }
+  }
   fs::remove_all(dir, ec);
   return rc;
 }
