@@ -54,6 +54,57 @@ engine::InitialState initial_state(const ControlTimeline& tl, const KmPostFrame&
   return init;
 }
 
+// The driver's brake commands behind the recorded pressure drops. The record
+// samples the equalising reservoir (or the pipe at the head) on every row
+// while it falls toward the commanded reduction, first order with τ =
+// pipe_service_tau_s (the engine's own law). Replaying every new minimum as a
+// new command would let the simulated pressure trail the recorded one by
+// about τ all through the drop: the brakes would act later than they did, the
+// brake calibration would make up for it with a higher efficiency, and the
+// run-in would come too late and too hard (seen on the 200-trip generated
+// fleet: compressive peaks +6 % on average, +16 % at 70 kPa reductions).
+// So each stage of an application (drops at most stage_gap_s apart) becomes
+// one command of the stage's final reduction R at the time its first sample
+// (t1, r1) implies: r1 = R (1 − e^{−(t1 − tc)/τ}), i.e. tc = t1 + τ ln(1 − r1/R),
+// r1 taken at least half the 10 kPa recording quantum below R (a stage whose
+// first sample is already R began at least that long before), and never
+// before the row ahead of the first sample (which did not show the drop).
+// Applications then start at their first command (brake windows, state at t0).
+ControlTimeline with_inferred_brake_commands(const ControlTimeline& tl, double tau_s,
+                                             double stage_gap_s) {
+  constexpr double kHalfQuantumKpa = 5.0;  // LKJ pressures are multiples of 10 kPa
+  ControlTimeline out = tl;
+  out.events.clear();
+  for (const ControlEvent& e : tl.events)
+    if (e.kind != ControlKind::Service) out.events.push_back(e);
+  for (Application& a : out.applications) {
+    double base = 0.0;  // reduction of the previous stage
+    for (std::size_t s = 0; s < a.steps.size();) {
+      std::size_t end = s;  // last step of the stage
+      while (end + 1 < a.steps.size() && a.steps[end + 1].t_s - a.steps[end].t_s <= stage_gap_s)
+        ++end;
+      const ReductionStep& first = a.steps[s];
+      const double stage = a.steps[end].reduction_kpa - base;
+      double tc = first.t_s;
+      if (tau_s > 0.0 && stage > kHalfQuantumKpa) {
+        const double r1 = std::min(first.reduction_kpa - base, stage - kHalfQuantumKpa);
+        tc = first.t_s + tau_s * std::log1p(-std::max(0.0, r1) / stage);
+        const double before = first.row > 0 ? tl.samples[first.row - 1].t_s : first.t_s;
+        tc = std::max(tc, std::min(before, first.t_s));
+      }
+      const Sample& row = tl.samples[first.row];
+      out.events.push_back({ControlKind::Service, first.row, tc, row.km_post_m, row.speed_kmh,
+                            a.steps[end].reduction_kpa, a.standstill});
+      if (s == 0) a.t_s = std::min(a.t_s, tc);
+      base = a.steps[end].reduction_kpa;
+      s = end + 1;
+    }
+  }
+  std::stable_sort(out.events.begin(), out.events.end(),
+                   [](const ControlEvent& x, const ControlEvent& y) { return x.t_s < y.t_s; });
+  return out;
+}
+
 // A simulation driven by the recorded controls from the recorded state at t0.
 // Copyable: a copy is a snapshot (the calibration restarts windows from one).
 class Replay {
@@ -338,7 +389,11 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
     engine::TrainSetup base = setup_in;
     if (base.locotrol_delay_s.empty() && base.consist.loco_groups > 1)
       base.locotrol_delay_s = {o.locotrol_delay_s};
-    const Calibration cal = calibrate(tl, frame, base, line, so, span, o);
+    const ControlTimeline replay_tl =
+        o.infer_brake_commands
+            ? with_inferred_brake_commands(tl, base.brake.pipe_service_tau_s, o.brake_stage_gap_s)
+            : tl;
+    const Calibration cal = calibrate(replay_tl, frame, base, line, so, span, o);
     out.error_before_calibration_kmh = cal.before_kmh;
     out.error_after_calibration_kmh = cal.after_kmh;
     out.calibration_runs = cal.runs;
@@ -351,7 +406,7 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
     out.mass_scale = cal.mass_scale;
 
     // The full-consist run with the calibrated scales.
-    Replay run(tl, frame, setup, line, so, span.t0);
+    Replay run(replay_tl, frame, setup, line, so, span.t0);
     engine::Simulator& sim = run.sim();
     const auto& veh = setup.consist.vehicles;
     const double t_enter = passage.t_enter_s, t_exit = passage.t_exit_s;
@@ -486,6 +541,8 @@ void to_json(nlohmann::json& j, const ReconstructionOptions& o) {
        {"tolerance_n", o.tolerance_n},
        {"max_iterations", o.max_iterations},
        {"predictor_evaluation", o.predictor_evaluation},
+       {"infer_brake_commands", o.infer_brake_commands},
+       {"brake_stage_gap_s", o.brake_stage_gap_s},
        {"locotrol_delay_s", o.locotrol_delay_s},
        {"calibrate", o.calibrate},
        {"calibrate_above_kmh", o.calibrate_above_kmh},

@@ -33,6 +33,13 @@ struct ReconstructionOptions {
   double tolerance_n = 100.0;
   int max_iterations = 8;  // Newton iterations per step (a few steps per scene hit it)
   bool predictor_evaluation = false;  // cheaper at 50 ms (fewer sweeps per step)
+  // Replay each stage of an air-brake application as the one driver command
+  // that explains its recorded pressure drop (reconstruction.cpp,
+  // with_inferred_brake_commands); false replays every recorded new minimum
+  // as a command at its row time. Stages: drops at most brake_stage_gap_s
+  // apart (as ControlOptions::stage_gap_s).
+  bool infer_brake_commands = true;
+  double brake_stage_gap_s = 10.0;
   // Slave radio delay when the setup has none (ltd-model §3: 2–3 s normal).
   double locotrol_delay_s = 2.5;
   // Calibration (docs/analysis.md §6), on a coarse consist of
