@@ -266,33 +266,33 @@ class NewmarkIntegrator final : public Integrator {
   }
 
   // One Newton update: (M + γΔt C_T + βΔt² K_T) Δa = rhs (constraint rows:
-  // Δa = rhs) by the Thomas algorithm (tridiagonal.h) with the matrix built
-  // row by row inside the forward sweep, one division per row; the backward
-  // sweep adds Δa to a1 and refreshes u1, v1 (Newmark's formulas).
+  // Δa = rhs), the matrix built row by row inside the two-ended elimination
+  // (tridiagonal.h); each Δa is added to a1 as it is produced and u1, v1
+  // refreshed (Newmark's formulas).
   void solve_and_update(const ChainSystem& s, double dt, double cdamp, double cstiff) {
     const std::size_t n = s.size();
     const double* __restrict m = s.mass_kg.data();
     const double* __restrict k = s.conn_stiffness.data();
     const double* __restrict c = s.conn_damping.data();
     const unsigned char* __restrict mode = mode_.data();
-    double kl = 0.0;  // γΔt C + βΔt² K of the connection ahead of row i
-    thomas_forward(
+    const NewmarkUpdate nu(s, dt, beta_, gamma_);
+    double* __restrict a1 = a1_.data();
+    solve_tridiagonal_rows(
         n,
         [&](std::size_t i, double& lo, double& di, double& up) {
+          // γΔt C + βΔt² K of the connections behind (i-1) and ahead (i) of vehicle i.
+          const double kl = i > 0 ? cdamp * c[i - 1] + cstiff * k[i - 1] : 0.0;
           const double kr = i + 1 < n ? cdamp * c[i] + cstiff * k[i] : 0.0;
           const bool slide = mode[i] == kSlide;  // else constraint row: Δa_i = rhs_i
           lo = slide ? -kl : 0.0;
           di = slide ? m[i] + kl + kr : 1.0;
           up = slide ? -kr : 0.0;
-          kl = kr;
         },
-        rhs_.data(), scratch_.data());
-    const NewmarkUpdate nu(s, dt, beta_, gamma_);
-    double* __restrict a1 = a1_.data();
-    thomas_backward(n, scratch_.data(), rhs_.data(), [&](std::size_t i, double x) {
-      a1[i] += x;
-      nu.apply(i, a1[i], u1_.data(), v1_.data());
-    });
+        rhs_.data(), scratch_.data(),
+        [&](std::size_t i, double x) {
+          a1[i] += x;
+          nu.apply(i, a1[i], u1_.data(), v1_.data());
+        });
   }
 
   // Newmark's two formulas (ltd-model §6): u, v at t+Δt from a trial a1.

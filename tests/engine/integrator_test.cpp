@@ -24,26 +24,50 @@ using testing::bare_type;
 using testing::flat_line;
 using testing::LinearSpring;
 
-// The Thomas algorithm against a dense LU solve of the same diagonally
-// dominant system (1e-12 relative: both are backward stable here).
+// The two-ended elimination against a dense LU solve of the same diagonally
+// dominant system (1e-12 relative: both are backward stable here), for odd and
+// even sizes down to 1 (the middle row and the unequal halves), with every
+// unknown visited exactly once with its final value.
 TEST(Tridiagonal, MatchesDenseSolve) {
-  const std::size_t n = 50;
-  std::vector<double> lo(n), di(n), up(n), rhs(n), scratch(n);
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
-  Eigen::VectorXd b(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    lo[i] = i > 0 ? -1.0 - 0.01 * i : 0.0;
-    up[i] = i + 1 < n ? -2.0 + 0.02 * i : 0.0;
-    di[i] = 5.0 + std::sin(i);
-    rhs[i] = std::cos(0.3 * i);
-    a(i, i) = di[i];
-    if (i > 0) a(i, i - 1) = lo[i];
-    if (i + 1 < n) a(i, i + 1) = up[i];
-    b(i) = rhs[i];
+  for (std::size_t n : {1u, 2u, 3u, 4u, 5u, 50u, 51u, 214u}) {
+    std::vector<double> lo(n), di(n), up(n), rhs(n), scratch(n);
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd b(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      lo[i] = i > 0 ? -1.0 - 0.01 * i : 0.0;
+      up[i] = i + 1 < n ? -2.0 + 0.02 * i : 0.0;
+      di[i] = 5.0 + std::sin(i);
+      rhs[i] = std::cos(0.3 * i);
+      a(i, i) = di[i];
+      if (i > 0) a(i, i - 1) = lo[i];
+      if (i + 1 < n) a(i, i + 1) = up[i];
+      b(i) = rhs[i];
+    }
+    const Eigen::VectorXd x = a.partialPivLu().solve(b);
+    std::vector<double> rows_rhs = rhs, visited(n, 0.0);
+    std::vector<int> visits(n, 0), row_calls(n, 0);
+    solve_tridiagonal(n, lo.data(), di.data(), up.data(), rhs.data(), scratch.data());
+    solve_tridiagonal_rows(
+        n,
+        [&](std::size_t i, double& l, double& d, double& u) {
+          ++row_calls[i];
+          l = lo[i];
+          d = di[i];
+          u = up[i];
+        },
+        rows_rhs.data(), scratch.data(),
+        [&](std::size_t i, double xi) {
+          ++visits[i];
+          visited[i] = xi;
+        });
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_NEAR(rhs[i], x(i), 1e-12 * x.norm()) << "n " << n << " i " << i;
+      EXPECT_EQ(rows_rhs[i], rhs[i]) << "n " << n << " i " << i;
+      EXPECT_EQ(visited[i], rhs[i]) << "n " << n << " i " << i;
+      EXPECT_EQ(visits[i], 1) << "n " << n << " i " << i;
+      EXPECT_EQ(row_calls[i], 1) << "n " << n << " i " << i;
+    }
   }
-  const Eigen::VectorXd x = a.partialPivLu().solve(b);
-  solve_tridiagonal(n, lo.data(), di.data(), up.data(), rhs.data(), scratch.data());
-  for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(rhs[i], x(i), 1e-12 * x.norm());
 }
 
 struct Oscillation {
