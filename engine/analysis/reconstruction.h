@@ -45,15 +45,17 @@ struct ReconstructionOptions {
   // Calibration (docs/analysis.md §6), on a coarse consist of
   // `coarse_wagons_per_mass` wagons per mass, when its mean |speed error|
   // exceeds calibrate_above_kmh: first the free-running force balance on the
-  // rows before the first air-brake application (free_parameter: "mass" = the
-  // payload, "resistance" = the running resistance scale, "none"), then one
+  // rows before the first air-brake application (free_parameter: "resistance"
+  // = the running resistance scale, "mass" = the payload, "none"; resistance
+  // by default: on the generated fleet the mass fit absorbed the resistance
+  // error and passed it, threefold, to the tensile peaks), then one
   // brake-efficiency scale per application (sequential linearised least
   // squares over the rows from the application to the next one).
   bool calibrate = true;
   double calibrate_above_kmh = 0.5;
   int coarse_wagons_per_mass = 20;
   double coarse_dt_s = 0.1;  // step of the coarse (speed-only) runs
-  std::string free_parameter = "mass";
+  std::string free_parameter = "resistance";
   double min_free_s = 40.0;        // shorter free parts are not used
   double skip_transient_s = 15.0;  // rows this soon after the start are not used
   // Wagon mass scale bounds: the header's 总重 comes from the waybill / weighbridge,

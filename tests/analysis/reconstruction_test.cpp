@@ -151,7 +151,14 @@ TEST(Reconstruction, MatchesTheGeneratingModel) {
   EXPECT_GT(r.compared_rows, 20);
   EXPECT_LT(r.speed_error_mean_kmh, 1.0);
   EXPECT_LT(r.speed_error_max_kmh, 2.5);
-  EXPECT_FALSE(r.calibrated);
+  // The coarse replay of the nominal train differs from the 5 ms generating run
+  // by about the calibration threshold (0.5 km/h): the free-running fit may
+  // fire, and then it must leave the train near nominal.
+  EXPECT_LT(r.error_before_calibration_kmh, 1.0);
+  if (r.calibrated) {
+    EXPECT_NEAR(r.resistance_scale, 1.0, 0.15);
+    EXPECT_DOUBLE_EQ(r.mass_scale, 1.0);
+  }
   EXPECT_NEAR(r.electric_brake_work_kwh, trip.truth_eb_work_kwh,
               0.05 * trip.truth_eb_work_kwh + 1.0);
   EXPECT_NEAR(r.traction_work_kwh, 0.0, 1e-9);
@@ -210,16 +217,18 @@ TEST(Reconstruction, CalibratesTheResistanceScale) {
   EXPECT_GE(r.calibration_runs, 5);
 }
 
-// Default calibration: payload 6 % heavier than the header says and shoes 15 %
-// weaker than nominal. As above the individual scales are weakly identifiable
+// Payload calibration (free_parameter = "mass"): payload 6 % heavier than the
+// header says and shoes 15 % weaker than nominal. As above the individual scales are weakly identifiable
 // (and the brake scale absorbs what the mass fit got wrong), so: the mass
 // scale moves up, the application's brake scale down, and the calibrated
 // replay tracks the record within 1 km/h where the nominal one was > 1 km/h off.
 TEST(Reconstruction, CalibratesPayloadAndBrakeEfficiency) {
   const auto trip = simulate_trip(1.0, 1.06, 0.85);
   const auto s = prepare(trip);
+  ReconstructionOptions o;
+  o.free_parameter = "mass";
   const auto r = reconstruct_scene(s.tl, s.scene, s.passage, KmPostFrame{}, test_setup(1.0),
-                                   test_line());
+                                   test_line(), o);
   ASSERT_TRUE(r.ok) << r.error;
   std::printf("calibration: %s\n", nlohmann::json(r).dump().c_str());
   ASSERT_GT(r.error_before_calibration_kmh, 1.0);
