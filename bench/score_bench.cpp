@@ -1,10 +1,10 @@
 // The nightly batch on a fleet: trips per minute and where the time goes.
 //
 //   score_bench --fleet DIR [--replicate K] [--jobs N] [--line NAME|FILE] [--dt S]
-//               [--tolerance N] [--free-parameter mass|resistance|none] [--no-calibrate]
+//               [--tolerance N] [--lead-in S] [--free-parameter mass|resistance|none] [--no-calibrate]
 //               [--keep-db FILE] [--json]
 //
-// --dt / --tolerance / --free-parameter / --no-calibrate change the reconstruction options
+// --dt / --tolerance / --lead-in / --free-parameter / --no-calibrate change the reconstruction options
 // (default: the analysis defaults, i.e. what `ltdscore score` runs) to show
 // their cost; --keep-db copies the scored store to FILE, so runs with
 // different options can be compared scene by scene (tools/compare_runs.py).
@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
   std::string fleet, line = "daqin-demo";
   int replicate = 1, jobs = 2;
   bool json = false, calibrate = true;
-  double dt_s = 0.0, tolerance_n = 0.0;
+  double dt_s = 0.0, tolerance_n = 0.0, lead_in_s = 0.0;
   std::string keep_db, free_parameter;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -92,10 +92,12 @@ int main(int argc, char** argv) {
     else if (a == "--tolerance") tolerance_n = std::stod(next());
     else if (a == "--keep-db") keep_db = next();
     else if (a == "--free-parameter") free_parameter = next();
+    else if (a == "--lead-in") lead_in_s = std::stod(next());
     else if (a == "--no-calibrate") calibrate = false;
     else {
       std::cerr << "usage: score_bench --fleet DIR [--replicate K] [--jobs N] [--line NAME|FILE] "
-                   "[--dt S] [--tolerance N] [--free-parameter P] [--no-calibrate] [--keep-db FILE] "
+                   "[--dt S] [--tolerance N] [--lead-in S] [--free-parameter P] [--no-calibrate] "
+                   "[--keep-db FILE] "
                    "[--json]\n";
       return 2;
     }
@@ -145,6 +147,7 @@ int main(int argc, char** argv) {
     if (tolerance_n > 0.0) o.analysis.reconstruction.tolerance_n = tolerance_n;
     o.analysis.reconstruction.calibrate = calibrate;
     if (!free_parameter.empty()) o.analysis.reconstruction.free_parameter = free_parameter;
+    if (lead_in_s > 0.0) o.analysis.reconstruction.lead_in_s = lead_in_s;
     o.progress = [](std::int64_t done, std::int64_t total, std::int64_t, double wall) {
       std::fprintf(stderr, "\rscore: %lld/%lld  %.0f s", static_cast<long long>(done),
                    static_cast<long long>(total), wall);

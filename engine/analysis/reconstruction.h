@@ -21,16 +21,26 @@ namespace ltd::analysis {
 struct ReconstructionOptions {
   // Start this long before A: the start (uniform speed, centred slack, levels
   // settled) has a transient of its own, and the in-train state at A (slack
-  // stretched or bunched) takes about a minute to build (30 s lost a third of
-  // a tensile peak at the entry of daqin-demo's 13 km scene).
-  double lead_in_s = 60.0;
+  // stretched or bunched) takes minutes to build. 30 s lost a third of a
+  // tensile peak at the entry of daqin-demo's 13 km scene; on the generated
+  // 200-trip fleet 60 s left the tensile peaks at p5/p95 −11/+14 % of the
+  // truth (13 of 400 scenes outside 15 %), 120 s at −3/+7 % (2 of 400), for
+  // ~20 % more CPU (docs/analysis.md §6). The calibration's coarse runs start
+  // here too: starting them later (60 s) let the fine run drift over the first
+  // minute (mean speed error 0.35 → 0.92 km/h, max 3.5 km/h).
+  double lead_in_s = 120.0;
   std::string integrator = "newmark";
-  // Newmark step and equilibrium tolerance of the reconstruction: the values
-  // the synthetic fleet's truth is simulated with (50 ms, 100 N); the step-size
-  // study of docs/engine.md puts the peak compressive force at 50 ms within
-  // 2 % of a 1 ms reference. 0 = engine::default_dt_s(integrator).
+  // Newmark step and equilibrium tolerance of the reconstruction. The step is
+  // the synthetic fleet's (50 ms; the step-size study of docs/engine.md puts
+  // the peak compressive force at 50 ms within 2 % of a 1 ms reference).
+  // 0 = engine::default_dt_s(integrator). The tolerance is 1 kN where the
+  // truth is simulated at 100 N: on the generated 200-trip fleet 1 kN moves
+  // the peaks by p5/p95 ±1.2 % (the 50 ms step's own sensitivity: 300 N moves
+  // them as much) and the mean speed error by < 0.05 km/h, leaves the
+  // accuracy against the truth unchanged, and saves one Newton sweep in
+  // about a sixth of the steps (docs/analysis.md §6).
   double dt_s = 0.05;
-  double tolerance_n = 100.0;
+  double tolerance_n = 1000.0;
   int max_iterations = 8;  // Newton iterations per step (a few steps per scene hit it)
   bool predictor_evaluation = false;  // cheaper at 50 ms (fewer sweeps per step)
   // Replay each stage of an air-brake application as the one driver command
