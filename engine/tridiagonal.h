@@ -34,24 +34,20 @@ inline void solve_tridiagonal_rows(std::size_t n, Row&& row, double* rhs, double
   // Rows 0..mid-1 from the top: x_i = rhs_i − scratch_i x_{i+1}.
   // Rows n-1..mid+1 from the bottom: x_i = rhs_i − scratch_i x_{i-1}.
   double c_top = 0.0, r_top = 0.0, c_bot = 0.0, r_bot = 0.0;
-  auto top = [&](std::size_t i) {
+  // One elimination step on row i; `behind` is the coefficient of the unknown
+  // already eliminated (lower from the top, upper from the bottom).
+  auto eliminate = [&](std::size_t i, bool from_top, double& c, double& r) {
     double lower, diag, upper;
     row(i, lower, diag, upper);
-    const double inv = 1.0 / (diag - lower * c_top);
-    c_top = upper * inv;
-    scratch[i] = c_top;
-    r_top = (rhs[i] - lower * r_top) * inv;
-    rhs[i] = r_top;
+    const double behind = from_top ? lower : upper, ahead = from_top ? upper : lower;
+    const double inv = 1.0 / (diag - behind * c);
+    c = ahead * inv;
+    scratch[i] = c;
+    r = (rhs[i] - behind * r) * inv;
+    rhs[i] = r;
   };
-  auto bottom = [&](std::size_t i) {
-    double lower, diag, upper;
-    row(i, lower, diag, upper);
-    const double inv = 1.0 / (diag - upper * c_bot);
-    c_bot = lower * inv;
-    scratch[i] = c_bot;
-    r_bot = (rhs[i] - upper * r_bot) * inv;
-    rhs[i] = r_bot;
-  };
+  auto top = [&](std::size_t i) { eliminate(i, true, c_top, r_top); };
+  auto bottom = [&](std::size_t i) { eliminate(i, false, c_bot, r_bot); };
   // mid top rows and n-1-mid (= mid or mid-1) bottom rows, interleaved.
   std::size_t i = 0, j = n - 1;
   for (; j > mid; ++i, --j) {
