@@ -54,6 +54,8 @@ engine::InitialState initial_state(const ControlTimeline& tl, const KmPostFrame&
   return init;
 }
 
+}  // namespace
+
 // The driver's brake commands behind the recorded pressure drops. The record
 // samples the equalising reservoir (or the pipe at the head) on every row
 // while it falls toward the commanded reduction, first order with τ =
@@ -104,6 +106,8 @@ ControlTimeline with_inferred_brake_commands(const ControlTimeline& tl, double t
                    [](const ControlEvent& x, const ControlEvent& y) { return x.t_s < y.t_s; });
   return out;
 }
+
+namespace {
 
 // A simulation driven by the recorded controls from the recorded state at t0.
 // Copyable: a copy is a snapshot (the calibration restarts windows from one).

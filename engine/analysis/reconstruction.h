@@ -130,6 +130,15 @@ struct SceneReconstruction {
   double wall_s = 0.0;
 };
 
+// The timeline the replay is driven with when infer_brake_commands is set:
+// each stage of an air-brake application (drops at most stage_gap_s apart)
+// becomes one Service event of the stage's final reduction at the time its
+// first recorded sample implies for a first-order fall with time constant
+// tau_s (see reconstruction.cpp); applications start at their first command;
+// events sorted by time. Everything else as in `tl`.
+ControlTimeline with_inferred_brake_commands(const ControlTimeline& tl, double tau_s,
+                                             double stage_gap_s);
+
 // `setup` is the train the record was made with (consist from the formation
 // or engine::equivalent_consist); its resistance_scale is the starting value.
 SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& scene,

@@ -137,6 +137,75 @@ Setup prepare(const SimulatedTrip& trip) {
   return s;
 }
 
+// Brake-command inference on a record made the way LKJ makes one: the driver
+// commands 50 kPa at t = 10.3 s and 30 kPa more at t = 40.6 s; the control
+// pressure falls first order (τ = 2 s) and is sampled once a second, rounded
+// to 10 kPa. Each stage must come back as one command of its final reduction
+// at about the commanded time (within 0.5 s: the 1 s rows and 10 kPa
+// rounding), the traction event and the release kept, all sorted by time.
+TEST(Reconstruction, InfersOneBrakeCommandPerStage) {
+  constexpr double kTau = 2.0, kStd = 600.0;
+  auto reduction_at = [&](double t) {
+    double r = 0.0;
+    if (t > 10.3) r += 50.0 * (1.0 - std::exp(-(t - 10.3) / kTau));
+    if (t > 40.6) r += 30.0 * (1.0 - std::exp(-(t - 40.6) / kTau));
+    return r;
+  };
+  ControlTimeline tl;
+  tl.standard_kpa = kStd;
+  Application app;
+  double min_p = kStd;
+  for (int k = 0; k <= 70; ++k) {
+    Sample smp;
+    smp.row = static_cast<std::size_t>(k);
+    smp.t_s = k;
+    smp.km_post_m = 1000.0 + 20.0 * k;
+    smp.speed_kmh = 60.0;
+    smp.control_kpa = 10.0 * std::round((kStd - reduction_at(k)) / 10.0);
+    tl.samples.push_back(smp);
+    if (smp.control_kpa < min_p) {  // every new minimum is a step, as the timeline makes them
+      min_p = smp.control_kpa;
+      if (app.steps.empty()) {
+        app.start_row = smp.row;
+        app.t_s = smp.t_s;
+      }
+      app.steps.push_back({smp.row, smp.t_s, kStd - min_p});
+    }
+  }
+  ASSERT_GE(app.steps.size(), 4u);
+  app.reduction_kpa = app.steps.back().reduction_kpa;
+  app.released = true;
+  app.release_row = 65;
+  app.release_t_s = 65.0;
+  tl.applications.push_back(app);
+  tl.events.push_back({ControlKind::Traction, 2, 2.0, 1040.0, 60.0, 0.3, false});
+  for (const auto& st : app.steps)
+    tl.events.push_back({ControlKind::Service, st.row, st.t_s, kNaN, 60.0, st.reduction_kpa,
+                         false});
+  tl.events.push_back({ControlKind::Release, 65, 65.0, kNaN, 60.0, 0.0, false});
+
+  const ControlTimeline out = with_inferred_brake_commands(tl, kTau, 10.0);
+  std::vector<ControlEvent> service;
+  for (const auto& e : out.events)
+    if (e.kind == ControlKind::Service) service.push_back(e);
+  ASSERT_EQ(service.size(), 2u);
+  EXPECT_EQ(service[0].value, 50.0);
+  EXPECT_NEAR(service[0].t_s, 10.3, 0.5);
+  EXPECT_EQ(service[1].value, 80.0);
+  EXPECT_NEAR(service[1].t_s, 40.6, 0.5);
+  EXPECT_LT(service[0].t_s, app.steps.front().t_s);  // earlier than the first recorded drop
+  EXPECT_NEAR(out.applications[0].t_s, service[0].t_s, 1e-12);
+  ASSERT_EQ(out.events.size(), 4u);  // traction, two commands, release
+  EXPECT_EQ(out.events.front().kind, ControlKind::Traction);
+  EXPECT_EQ(out.events.back().kind, ControlKind::Release);
+  for (std::size_t i = 1; i < out.events.size(); ++i)
+    EXPECT_LE(out.events[i - 1].t_s, out.events[i].t_s);
+  // The timeline's own facts (what key points and rules read) are untouched.
+  EXPECT_EQ(out.applications[0].steps.size(), app.steps.size());
+  EXPECT_EQ(out.applications[0].reduction_kpa, 80.0);
+  EXPECT_EQ(out.samples.size(), tl.samples.size());
+}
+
 TEST(Reconstruction, MatchesTheGeneratingModel) {
   const auto trip = simulate_trip(1.0);
   const auto s = prepare(trip);
