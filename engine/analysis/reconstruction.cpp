@@ -117,15 +117,19 @@ class Replay {
          const engine::LineProfile& line, const engine::SimOptions& so, double t0)
       : tl_(&tl), t0_(t0), sim_(setup, line, so, initial_state(tl, frame, t0)) {
     head_half_ = 0.5 * setup.consist.vehicles.front().length_m;
-    // Air brake applications in force at t0 (the levels are in the initial state).
+    // Air brake applications in force at t0 (the levels are in the initial state),
+    // with the reduction of the service commands the replay has issued by then
+    // (the recorded steps, or the inferred stage commands: a start inside a
+    // stage gets the stage's command, which the event loop below skips).
     for (const auto& a : tl.applications) {
       if (a.t_s > t0 || (a.released && a.release_t_s <= t0)) continue;
       if (a.emergency) {
         sim_.brake({BrakeCommand::Kind::Emergency, 0.0});
       } else {
         double red = 0.0;
-        for (const auto& st : a.steps) {
-          if (st.t_s <= t0) red = st.reduction_kpa;
+        for (const ControlEvent& e : tl.events) {
+          if (e.kind == ControlKind::Service && e.t_s >= a.t_s && e.t_s <= t0)
+            red = std::max(red, e.value);
         }
         if (red > 0.0) sim_.brake({BrakeCommand::Kind::Service, red});
       }
