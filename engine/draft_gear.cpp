@@ -344,19 +344,13 @@ class BoundSet final : public ConnectionSet {
 };
 
 // Law::eval<V, true> for the variant of the pair: the one-connection path.
-template <class Law, std::size_t... V>
-ConnectionForce eval_any(const Law& law, const PairModel& m, double half_slack,
-                         const ConnectionMemory& mem, double dx, double dv,
-                         std::index_sequence<V...>) {
-  ConnectionForce out;
-  const std::size_t variant = Law::variant(m);
-  ((variant == V ? (out = law.template eval<V, true>(m, half_slack, mem, dx, dv), 0) : 0), ...);
-  return out;
-}
-template <class Law>
+template <std::size_t V = 0, class Law>
 ConnectionForce eval_one(const Law& law, const PairModel& m, double half_slack,
                          const ConnectionMemory& mem, double dx, double dv) {
-  return eval_any(law, m, half_slack, mem, dx, dv, std::make_index_sequence<Law::kVariants>{});
+  if constexpr (V + 1 < Law::kVariants) {
+    if (Law::variant(m) != V) return eval_one<V + 1>(law, m, half_slack, mem, dx, dv);
+  }
+  return law.template eval<V, true>(m, half_slack, mem, dx, dv);
 }
 
 // ------------------------------------------------------------ hysteresis
