@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
   std::string fleet, line = "daqin-demo";
   int replicate = 1, jobs = 2;
   bool json = false, calibrate = true;
-  double dt_s = 0.0, tolerance_n = 0.0, lead_in_s = 0.0;
+  double dt_s = 0.0, tolerance_n = 0.0, lead_in_s = 0.0, lead_in_traction_s = -1.0;
   std::string keep_db, free_parameter;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -93,6 +93,7 @@ int main(int argc, char** argv) {
     else if (a == "--keep-db") keep_db = next();
     else if (a == "--free-parameter") free_parameter = next();
     else if (a == "--lead-in") lead_in_s = std::stod(next());
+    else if (a == "--lead-in-traction") lead_in_traction_s = std::stod(next());
     else if (a == "--no-calibrate") calibrate = false;
     else {
       std::cerr << "usage: score_bench --fleet DIR [--replicate K] [--jobs N] [--line NAME|FILE] "
@@ -148,6 +149,8 @@ int main(int argc, char** argv) {
     o.analysis.reconstruction.calibrate = calibrate;
     if (!free_parameter.empty()) o.analysis.reconstruction.free_parameter = free_parameter;
     if (lead_in_s > 0.0) o.analysis.reconstruction.lead_in_s = lead_in_s;
+    if (lead_in_traction_s >= 0.0)
+      o.analysis.reconstruction.lead_in_traction_s = lead_in_traction_s;
     o.progress = [](std::int64_t done, std::int64_t total, std::int64_t, double wall) {
       std::fprintf(stderr, "\rscore: %lld/%lld  %.0f s", static_cast<long long>(done),
                    static_cast<long long>(total), wall);

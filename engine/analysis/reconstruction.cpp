@@ -364,6 +364,15 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
 
 }  // namespace
 
+double replay_start_s(const ControlTimeline& tl, const ScenePassage& passage,
+                      const ReconstructionOptions& o) {
+  double lead_in = o.lead_in_s;
+  if (o.lead_in_traction_s > lead_in && tl.traction_level_at(passage.t_enter_s - lead_in) > 0.0)
+    lead_in = o.lead_in_traction_s;
+  const double t0 = passage.t_enter_s - lead_in;
+  return tl.samples.empty() ? t0 : std::max(tl.samples.front().t_s, t0);
+}
+
 SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& scene,
                                       const ScenePassage& passage, const KmPostFrame& frame,
                                       const engine::TrainSetup& setup_in,
@@ -387,8 +396,7 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
   so.max_iterations = o.max_iterations;
   so.predictor_evaluation = o.predictor_evaluation;
   out.dt_s = so.dt_s;
-  const Span span{std::max(tl.samples.front().t_s, passage.t_enter_s - o.lead_in_s),
-                  passage.t_exit_s};
+  const Span span{replay_start_s(tl, passage, o), passage.t_exit_s};
   out.t_start_s = span.t0;
   out.t_end_s = span.t1;
   try {
@@ -544,6 +552,7 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
 
 void to_json(nlohmann::json& j, const ReconstructionOptions& o) {
   j = {{"lead_in_s", o.lead_in_s},
+       {"lead_in_traction_s", o.lead_in_traction_s},
        {"integrator", o.integrator},
        {"dt_s", o.dt_s},
        {"tolerance_n", o.tolerance_n},

@@ -29,6 +29,17 @@ struct ReconstructionOptions {
   // here too: starting them later (60 s) let the fine run drift over the first
   // minute (mean speed error 0.35 → 0.92 km/h, max 3.5 km/h).
   double lead_in_s = 120.0;
+  // ... and lead_in_traction_s when traction is in force at A − lead_in_s
+  // (replay_start_s). A start under traction puts the whole effort on a train
+  // with centred slack at once; the run-out that follows leaves the friction
+  // gears on a path the real, gradually loaded train never took, and 120 s is
+  // not enough to forget it: on the generated fleet the entry tensile peaks
+  // after a traction start (163 of 400 scenes) were +3 % on average, sd 3.4 %,
+  // max +18 % at 120 s; at 240 s −0.3 %, sd 1.7 %, max +9.5 % (all 400 scenes
+  // within 15 %), for ~10 % more CPU. Starts under electric braking or idle
+  // gain little from the longer lead-in (sd 2.2 → 2.1 % on the 4 km scene).
+  // Values <= lead_in_s: lead_in_s always.
+  double lead_in_traction_s = 240.0;
   std::string integrator = "newmark";
   // Newmark step and equilibrium tolerance of the reconstruction. The step is
   // the synthetic fleet's (50 ms; the step-size study of docs/engine.md puts
@@ -138,6 +149,12 @@ struct SceneReconstruction {
 // events sorted by time. Everything else as in `tl`.
 ControlTimeline with_inferred_brake_commands(const ControlTimeline& tl, double tau_s,
                                              double stage_gap_s);
+
+// Trip time the replay of `passage` starts: options.lead_in_s before the
+// entry A, or options.lead_in_traction_s when the record shows traction at
+// A − lead_in_s; never before the record's first row.
+double replay_start_s(const ControlTimeline& tl, const ScenePassage& passage,
+                      const ReconstructionOptions& options);
 
 // `setup` is the train the record was made with (consist from the formation
 // or engine::equivalent_consist); its resistance_scale is the starting value.

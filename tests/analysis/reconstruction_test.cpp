@@ -206,6 +206,37 @@ TEST(Reconstruction, InfersOneBrakeCommandPerStage) {
   EXPECT_EQ(out.samples.size(), tl.samples.size());
 }
 
+// The replay starts lead_in_s before A, lead_in_traction_s when the record
+// shows traction at A − lead_in_s (a start under full effort needs longer to
+// forget its own transient), never before the first row.
+TEST(Reconstruction, LeadInIsLongerFromATractionStart) {
+  ControlTimeline tl;
+  for (int k = 0; k <= 100; ++k) {
+    Sample smp;
+    smp.row = static_cast<std::size_t>(k);
+    smp.t_s = 10.0 * k;
+    smp.speed_kmh = 60.0;
+    // Traction until 500 s, electric braking from 500 s on.
+    if (smp.t_s < 500.0) smp.traction_level = 0.6;
+    else smp.eb_level = 0.4;
+    tl.samples.push_back(smp);
+  }
+  ReconstructionOptions o;
+  ASSERT_EQ(o.lead_in_s, 120.0);
+  ASSERT_EQ(o.lead_in_traction_s, 240.0);
+  ScenePassage p;
+  p.entered = true;
+  p.t_enter_s = 800.0;  // A − 120 s = 680 s: electric braking
+  EXPECT_DOUBLE_EQ(replay_start_s(tl, p, o), 680.0);
+  p.t_enter_s = 600.0;  // A − 120 s = 480 s: traction
+  EXPECT_DOUBLE_EQ(replay_start_s(tl, p, o), 360.0);
+  p.t_enter_s = 200.0;  // traction, but the record starts at 0 s
+  EXPECT_DOUBLE_EQ(replay_start_s(tl, p, o), 0.0);
+  o.lead_in_traction_s = 0.0;  // off: lead_in_s always
+  p.t_enter_s = 600.0;
+  EXPECT_DOUBLE_EQ(replay_start_s(tl, p, o), 480.0);
+}
+
 TEST(Reconstruction, MatchesTheGeneratingModel) {
   const auto trip = simulate_trip(1.0);
   const auto s = prepare(trip);

@@ -110,6 +110,7 @@ inline analysis::AnalysisOptions test_analysis_options() {
   o.reconstruction.dt_s = 0.05;
   o.reconstruction.calibrate = false;
   o.reconstruction.lead_in_s = 20.0;
+  o.reconstruction.lead_in_traction_s = 0.0;  // 20 s from a traction start too
   return o;
 }
 
