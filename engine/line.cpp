@@ -52,6 +52,21 @@ std::size_t locate(const std::vector<S>& v, double pos, std::size_t* hint) {
   return inside(k) ? k : npos;
 }
 
+// The section holding pos, or the gap around it (value 0).
+template <class S, class Value>
+LinePiece piece(const std::vector<S>& v, double pos, std::size_t* hint, Value value) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  std::size_t local = 0;
+  if (!hint) hint = &local;
+  const std::size_t k = locate(v, pos, hint);
+  if (k < v.size()) return {v[k].from_m, v[k].to_m, value(v[k])};
+  if (v.empty()) return {-inf, inf, 0.0};
+  if (pos < v.front().from_m) return {-inf, v.front().from_m, 0.0};
+  // locate leaves the hint at the last section starting at or before pos.
+  const std::size_t h = *hint;
+  return {v[h].to_m, h + 1 < v.size() ? v[h + 1].from_m : inf, 0.0};
+}
+
 double num(const nlohmann::json& j, const char* key) {
   auto it = j.find(key);
   if (it == j.end() || !it->is_number())
@@ -105,6 +120,14 @@ double LineProfile::grade_permille(double pos_m, std::size_t* hint) const {
 double LineProfile::curve_radius_m(double pos_m, std::size_t* hint) const {
   const std::size_t k = locate(curves_, pos_m, hint);
   return k < curves_.size() ? curves_[k].radius_m : 0.0;
+}
+
+LinePiece LineProfile::grade_piece(double pos_m, std::size_t* hint) const {
+  return piece(grades_, pos_m, hint, [](const GradeSection& g) { return g.permille; });
+}
+
+LinePiece LineProfile::curve_piece(double pos_m, std::size_t* hint) const {
+  return piece(curves_, pos_m, hint, [](const CurveSection& c) { return c.radius_m; });
 }
 
 double LineProfile::limit_kmh(double pos_m) const {

@@ -13,6 +13,9 @@ namespace ltd::engine {
 struct GradeSection { double from_m, to_m, permille; };
 struct CurveSection { double from_m, to_m, radius_m; };
 struct LimitSection { double from_m, to_m, limit_kmh; };
+// A stretch [from_m, to_m) over which a lookup returns one value: a section, or
+// the gap between two (value 0; ±inf ends before the first / after the last).
+struct LinePiece { double from_m, to_m, value; };
 
 class LineProfile {
  public:
@@ -27,6 +30,10 @@ class LineProfile {
   // the caller per vehicle) makes sequential lookups O(1).
   double grade_permille(double pos_m, std::size_t* hint = nullptr) const;
   double curve_radius_m(double pos_m, std::size_t* hint = nullptr) const;  // 0 = straight
+  // The piece holding pos_m, so a caller can keep the value until it leaves
+  // it (the simulator's per-vehicle load cache); value as the lookups above.
+  LinePiece grade_piece(double pos_m, std::size_t* hint = nullptr) const;
+  LinePiece curve_piece(double pos_m, std::size_t* hint = nullptr) const;
   double limit_kmh(double pos_m) const;  // +inf when unset
   // Height relative to position 0 (m), integral of the grade: for potential energy.
   double height_m(double pos_m) const;

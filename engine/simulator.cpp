@@ -90,6 +90,13 @@ struct Simulator::Impl final : ChainSystem {
   long long steps = 0;
   std::vector<ConnectionMemory> memory;
   std::vector<std::size_t> grade_hint, curve_hint;
+  // Per vehicle: the line piece it was last in and that piece's load (grade
+  // force; curve resistance), kept until the vehicle leaves the piece.
+  struct PieceLoad {
+    double from_m = 1.0, to_m = 0.0;  // empty: the first lookup fills it
+    double force_n = 0.0;
+  };
+  std::vector<PieceLoad> grade_load, curve_load;
   std::vector<double> f_trac, f_eb, f_air, f_res;  // this step's magnitudes (N)
   // Forces applied at the end of the previous step (signed, forward positive),
   // the left end of the trapezoidal work integrals.
@@ -160,11 +167,18 @@ struct Simulator::Impl final : ChainSystem {
       const double m = mass_kg[i];
       const double pos = pos0_m[i] + u_m[i];
       const double speed = std::abs(v_ms[i]);
-      const double fg = grade_force_n(m, line->grade_permille(pos, &grade_hint[i]));
-      const double radius = line->curve_radius_m(pos, &curve_hint[i]);
-      double res = resistance[i].running_n(speed) * setup.resistance_scale;
-      if (radius > 0.0) res += resistance[i].curve_n(radius);
-      f_res[i] = res;
+      PieceLoad& gl = grade_load[i];
+      if (!(pos >= gl.from_m && pos < gl.to_m)) {
+        const LinePiece p = line->grade_piece(pos, &grade_hint[i]);
+        gl = {p.from_m, p.to_m, grade_force_n(m, p.value)};
+      }
+      PieceLoad& cl = curve_load[i];
+      if (!(pos >= cl.from_m && pos < cl.to_m)) {
+        const LinePiece p = line->curve_piece(pos, &curve_hint[i]);
+        cl = {p.from_m, p.to_m, p.value > 0.0 ? resistance[i].curve_n(p.value) : 0.0};
+      }
+      const double fg = gl.force_n;
+      f_res[i] = resistance[i].running_n(speed) * setup.resistance_scale + cl.force_n;
       const double p = have_cyl ? cyl[i] : 0.0;
       f_air[i] = p > 0.0 ? shoe_brake_force_n(vt.brake, p, speed) * setup.brake_efficiency_scale *
                                multiplicity[i]
@@ -373,6 +387,8 @@ Simulator::Simulator(const TrainSetup& setup, const LineProfile& line, const Sim
     vec->assign(n, 0.0);
   s.grade_hint.assign(n, 0);
   s.curve_hint.assign(n, 0);
+  s.grade_load.assign(n, {});
+  s.curve_load.assign(n, {});
   TrainState& st = s.state;
   for (auto* vec : {&st.position_m, &st.speed_ms, &st.accel_ms2, &st.cylinder_kpa, &st.traction_n,
                     &st.electric_brake_n, &st.air_brake_n})
