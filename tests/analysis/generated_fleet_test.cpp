@@ -2,6 +2,12 @@
 // LKJ exports and their truth files; the analysis of each export must find
 // every application and the key points of every truth cycle (speed within
 // 1 km/h, position within 50 m, reduction within 10 kPa).
+//
+// By default the suite generates 3 trips. LTD_ANALYSIS_FLEET=DIR runs the same
+// checks on every export of an existing `ltdscore generate --out DIR` fleet
+// instead (opt-in, e.g. the 200-trip benchmark fleet: ~4 min on one core):
+//   LTD_ANALYSIS_FLEET=/tmp/f200 ./build/tests/ltd_analysis_tests \
+//       --gtest_filter='GeneratedFleet.*'
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -36,6 +42,12 @@ std::string slurp(const fs::path& p) {
 class GeneratedFleet : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
+    if (const char* fleet = std::getenv("LTD_ANALYSIS_FLEET"); fleet && *fleet) {
+      dir_ = fleet;
+      external_ = true;
+      status_ = fs::is_directory(dir_) ? 0 : -1;
+      return;
+    }
     dir_ = fs::temp_directory_path() / ("ltd_analysis_fleet_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     const std::string cmd = std::string(LTDSCORE_BIN) +
@@ -43,9 +55,30 @@ class GeneratedFleet : public ::testing::Test {
                             "--quiet --out " + dir_.string();
     status_ = std::system(cmd.c_str());
   }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static void TearDownTestSuite() {
+    if (!external_) fs::remove_all(dir_);
+  }
+  // The records of the fleet (not the truth files), sorted.
+  static std::vector<fs::path> records() {
+    std::vector<fs::path> out;
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      const fs::path truth = e.path().parent_path() / (e.path().stem().string() + ".truth.json");
+      if (!e.path().string().ends_with(".truth.json") && fs::exists(truth)) out.push_back(e.path());
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+  // 3 generated here, or every record of the external fleet.
+  static void expect_record_count(std::size_t n) {
+    if (external_) {
+      EXPECT_GT(n, 0u);
+    } else {
+      EXPECT_EQ(n, 3u);
+    }
+  }
   static inline fs::path dir_;
   static inline int status_ = -1;
+  static inline bool external_ = false;
 };
 
 // The daqin-demo profile as the analysis sees it: engine line and km-post frame.
@@ -79,17 +112,15 @@ TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
   const DemoLine demo = demo_line();
 
   int files = 0, cycles_checked = 0;
-  for (const auto& entry : fs::directory_iterator(dir_)) {
-    const std::string name = entry.path().filename().string();
-    if (name.ends_with(".truth.json")) continue;
+  for (const fs::path& record : records()) {
+    const std::string name = record.filename().string();
     const fs::path truth_path = dir_ / (name.substr(0, name.rfind('.')) + ".truth.json");
-    if (!fs::exists(truth_path)) continue;
     SCOPED_TRACE(name);
     ++files;
     const auto truth = nlohmann::json::parse(slurp(truth_path));
     ingest::ParseOptions po;
     po.file_name = name;
-    const auto parsed = ingest::parse_lkj(slurp(entry.path()), po);
+    const auto parsed = ingest::parse_lkj(slurp(record), po);
     const auto a = analyze_trip(demo.input(name, parsed));
 
     // Every application of the driver found, none invented.
@@ -135,7 +166,7 @@ TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
                   tc["reduction_kpa"].get<double>());
     }
   }
-  EXPECT_EQ(files, 3);
+  expect_record_count(static_cast<std::size_t>(files));
   EXPECT_GT(cycles_checked, 0);
 }
 
@@ -147,14 +178,11 @@ TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
 TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
   ASSERT_EQ(status_, 0) << "ltdscore generate failed";
   const DemoLine demo = demo_line();
-  std::vector<fs::path> records;
-  for (const auto& e : fs::directory_iterator(dir_)) {
-    if (!e.path().string().ends_with(".truth.json")) records.push_back(e.path());
-  }
-  std::sort(records.begin(), records.end());
-  ASSERT_EQ(records.size(), 3u);
-  int scenes_checked = 0;
-  for (const auto& record : records) {
+  const std::vector<fs::path> fleet = records();
+  expect_record_count(fleet.size());
+  int scenes_checked = 0, scenes_within = 0;
+  double worst_tensile = 0.0, worst_compressive = 0.0, worst_speed = 0.0;  // relative, km/h
+  for (const auto& record : fleet) {
     const std::string name = record.filename().string();
     SCOPED_TRACE(name);
     const auto truth =
@@ -190,12 +218,22 @@ TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
       EXPECT_LE(r.speed_error_mean_kmh, 2.0);
       EXPECT_NEAR(r.max_tensile.force_kn, t_ten, 0.15 * std::abs(t_ten));
       EXPECT_NEAR(r.max_compressive.force_kn, t_com, 0.15 * std::abs(t_com));
+      const double dt = std::abs(r.max_tensile.force_kn / t_ten - 1.0);
+      const double dc = std::abs(r.max_compressive.force_kn / t_com - 1.0);
+      worst_tensile = std::max(worst_tensile, dt);
+      worst_compressive = std::max(worst_compressive, dc);
+      worst_speed = std::max(worst_speed, r.speed_error_mean_kmh);
+      scenes_within += dt <= 0.15 && dc <= 0.15 && r.speed_error_mean_kmh <= 2.0;
       EXPECT_GT(r.w_t_kwh, 0.0);
       EXPECT_FALSE(r.series.t_s.empty());
       EXPECT_EQ(r.worst.coupler_force_kn.size(), setup.consist.vehicles.size() - 1);
       ++scenes_checked;
     }
   }
+  std::printf("%d of %d scenes within the limits; worst |error|: tensile %.1f %%, compressive "
+              "%.1f %%, mean speed %.2f km/h\n",
+              scenes_within, scenes_checked, 100.0 * worst_tensile, 100.0 * worst_compressive,
+              worst_speed);
   EXPECT_GE(scenes_checked, 4);
 }
 
