@@ -1,6 +1,7 @@
 #include "engine/analysis/reconstruction.h"
 
 #include <algorithm>
+#include <optional>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -260,7 +261,19 @@ struct Calibration {
   bool applied = false;
 };
 
-// Calibration on the coarse consist (see ReconstructionOptions).
+// A replay stopped at some time with the errors of the rows it passed: a fit's
+// trial, kept so the chosen one is carried on instead of replayed again.
+struct Trial {
+  double value = 0.0;
+  Replay replay;
+  std::vector<double> fit_rows;  // the errors the fit uses
+  std::vector<double> all_rows;  // every row's error since the last commit
+};
+
+// Calibration on the coarse consist (see ReconstructionOptions). Every value a
+// fit tries is one replay; the committed run takes over the chosen trial's
+// replay and rows (the same numbers as replaying it: a replay is
+// deterministic and stopping it at a time and going on is the same run).
 Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
                       const engine::TrainSetup& setup, const engine::LineProfile& line,
                       const engine::SimOptions& fine_so, Span span,
@@ -271,14 +284,6 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
   c.resistance_scale = setup.resistance_scale;
   engine::TrainSetup coarse = setup;
   coarse.consist = engine::coarse_consist(setup.consist, o.coarse_wagons_per_mass);
-  {
-    Replay base(tl, frame, coarse, line, so, span.t0);
-    ErrorSum err;
-    base.run_to(span.t1, err);
-    ++c.runs;
-    c.before_kmh = err.mean();
-  }
-  if (!o.calibrate || !(c.before_kmh > o.calibrate_above_kmh)) return c;
 
   // Application starts in the span (the brake windows).
   std::vector<double> starts;
@@ -286,37 +291,68 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
     if (!a.standstill && a.t_s > span.t0 && a.t_s < span.t1) starts.push_back(a.t_s);
   }
   std::sort(starts.begin(), starts.end());
+  const double free_end = starts.empty() ? span.t1 : starts.front();
+  const bool fit_free = o.free_parameter != "none" && free_end - span.t0 >= o.min_free_s;
+  const bool mass = o.free_parameter == "mass";
+
+  // Rows of a replay from t0 to t_end: all of them, and the free-running fit's
+  // (the first skip_transient_s left out: the start from uniform speed and
+  // centred slack has a short transient of its own).
+  auto replay_free = [&](Trial& t, double t_end) {
+    t.replay.run_to(
+        t_end,
+        [&](std::size_t i, double v) {
+          const double e = v - recorded_speed(tl, i);
+          t.all_rows.push_back(e);
+          if (tl.samples[i].t_s >= span.t0 + o.skip_transient_s) t.fit_rows.push_back(e);
+        },
+        [](double) {});
+  };
+
+  // 0. The uncalibrated replay over the span; its part up to the first
+  // application is the free-running fit's trial at the starting value.
+  std::vector<Trial> free_trials;
+  {
+    Trial base{mass ? 1.0 : c.resistance_scale, Replay(tl, frame, coarse, line, so, span.t0), {},
+               {}};
+    ++c.runs;
+    replay_free(base, free_end);
+    free_trials.push_back(base);
+    ErrorSum err;
+    for (double e : base.all_rows) err.add(e);
+    base.replay.run_to(span.t1, err);
+    c.before_kmh = err.mean();
+  }
+  if (!o.calibrate || !(c.before_kmh > o.calibrate_above_kmh)) return c;
 
   // 1. The free-running force balance (grade, resistance, electric brake) on
   // the part before the first application: the payload (wagon mass scale) or
-  // the running resistance scale, by linearised least squares; the first
-  // skip_transient_s of rows are left out (the start from uniform speed and
-  // centred slack has a short transient of its own).
-  const double free_end = starts.empty() ? span.t1 : starts.front();
-  if (o.free_parameter != "none" && free_end - span.t0 >= o.min_free_s) {
-    const bool mass = o.free_parameter == "mass";
+  // the running resistance scale, by linearised least squares.
+  std::optional<Trial> committed;
+  if (fit_free) {
     const double delta = mass ? 0.03 : 0.1;
-    auto trial = [&](double value) {
+    auto setup_for = [&](double value) {
       engine::TrainSetup s = coarse;
       if (mass) {
         s.consist = scaled_payload(coarse.consist, value);
       } else {
         s.resistance_scale = value;
       }
-      Replay r(tl, frame, s, line, so, span.t0);
-      std::vector<double> e;
-      r.run_to(
-          free_end,
-          [&](std::size_t i, double v) {
-            if (tl.samples[i].t_s >= span.t0 + o.skip_transient_s)
-              e.push_back(v - recorded_speed(tl, i));
-          },
-          [](double) {});
-      return e;
+      return s;
     };
-    const double v0 = mass ? 1.0 : c.resistance_scale;
+    auto trial = [&](double value) {
+      for (const Trial& t : free_trials)
+        if (t.value == value) return t.fit_rows;
+      Trial t{value, Replay(tl, frame, setup_for(value), line, so, span.t0), {}, {}};
+      replay_free(t, free_end);
+      free_trials.push_back(std::move(t));
+      return free_trials.back().fit_rows;
+    };
+    int runs = 0;
+    const double v0 = free_trials.front().value;
     const double v = fit_scale(trial, v0, delta, mass ? o.mass_scale_min : o.scale_min,
-                               mass ? o.mass_scale_max : o.scale_max, &c.runs);
+                               mass ? o.mass_scale_max : o.scale_max, &runs);
+    c.runs += static_cast<int>(free_trials.size()) - 1;  // v0 was the base run
     if (mass) {
       c.mass_scale = v;
       coarse.consist = scaled_payload(coarse.consist, c.mass_scale);
@@ -324,6 +360,15 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
       c.resistance_scale = v;
       coarse.resistance_scale = c.resistance_scale;
     }
+    for (Trial& t : free_trials)
+      if (t.value == v) committed = std::move(t);
+    if (!committed) {  // fit_scale returns a value it tried; never taken
+      committed.emplace(Trial{v, Replay(tl, frame, coarse, line, so, span.t0), {}, {}});
+      replay_free(*committed, free_end);
+      ++c.runs;
+    }
+  } else {
+    committed = std::move(free_trials.front());  // the uncalibrated start
   }
 
   // 2. One brake-efficiency scale per application, in time order: each window
@@ -331,25 +376,38 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
   // at its start.
   constexpr double kBrakeDelta = 0.2;
   const double nominal = setup.brake_efficiency_scale;
-  Replay run(tl, frame, coarse, line, so, span.t0);
   ErrorSum after;
-  ++c.runs;
+  Replay run = std::move(committed->replay);
+  for (double e : committed->all_rows) after.add(e);
+  committed.reset();
   for (std::size_t j = 0; j < starts.size(); ++j) {
     run.run_to(starts[j], after);
     const double end = j + 1 < starts.size() ? starts[j + 1] : span.t1;
-    int rows = 0;
+    std::vector<Trial> window;
     auto errors = [&](double scale) {
-      Replay trial = run;
-      trial.sim().set_brake_efficiency_scale(scale);
-      auto e = trial.errors_to(end);
-      rows = static_cast<int>(e.size());
-      return e;
+      for (const Trial& t : window)
+        if (t.value == scale) return t.all_rows;
+      Trial t{scale, run, {}, {}};
+      t.replay.sim().set_brake_efficiency_scale(scale);
+      t.all_rows = t.replay.errors_to(end);
+      window.push_back(std::move(t));
+      return window.back().all_rows;
     };
+    int runs = 0;
     const double scale =
         fit_scale(errors, nominal, kBrakeDelta * nominal, o.brake_scale_min * nominal,
-                  o.brake_scale_max * nominal, &c.runs);
-    run.sim().set_brake_efficiency_scale(scale);
-    c.brake.push_back({starts[j], scale, rows});
+                  o.brake_scale_max * nominal, &runs);
+    c.runs += static_cast<int>(window.size());
+    auto chosen = std::find_if(window.begin(), window.end(),
+                               [&](const Trial& t) { return t.value == scale; });
+    if (chosen != window.end()) {
+      run = std::move(chosen->replay);  // at `end`, brake efficiency `scale`
+      for (double e : chosen->all_rows) after.add(e);
+      c.brake.push_back({starts[j], scale, static_cast<int>(chosen->all_rows.size())});
+    } else {  // fit_scale returns a value it tried; never taken
+      run.sim().set_brake_efficiency_scale(scale);
+      c.brake.push_back({starts[j], scale, static_cast<int>(window.front().all_rows.size())});
+    }
   }
   run.run_to(span.t1, after);
   c.after_kmh = after.mean();
