@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 namespace ltd::engine {
@@ -57,6 +58,47 @@ TEST(Line, HintGivesTheSameAnswersInGapsAndJumps) {
   }
   for (double x : {500.0, 900.0, 1500.0, 1600.0, 2400.0, 4999.999, 6000.0}) {
     ASSERT_DOUBLE_EQ(l.curve_radius_m(x, &hint), l.curve_radius_m(x)) << x;
+  }
+}
+
+// A piece is the section holding the position or the gap around it (value 0,
+// infinite ends before the first / after the last section): every position
+// inside it has the piece's value, and its ends are where the value may change.
+TEST(Line, PiecesAreSectionsAndTheGapsBetween) {
+  const LineProfile l({{0, 9000, 1.0}},
+                      {{500, 900, 600}, {1500, 1600, 800}, {1600, 2400, 1200}, {5000, 6000, 900}});
+  const double inf = std::numeric_limits<double>::infinity();
+  auto expect_piece = [&](double x, double from, double to, double value) {
+    std::size_t hint = 0;
+    const LinePiece p = l.curve_piece(x, &hint);
+    EXPECT_EQ(p.from_m, from) << x;
+    EXPECT_EQ(p.to_m, to) << x;
+    EXPECT_EQ(p.value, value) << x;
+  };
+  expect_piece(-50.0, -inf, 500.0, 0.0);
+  expect_piece(500.0, 500.0, 900.0, 600.0);
+  expect_piece(900.0, 900.0, 1500.0, 0.0);
+  expect_piece(1599.0, 1500.0, 1600.0, 800.0);
+  expect_piece(1600.0, 1600.0, 2400.0, 1200.0);
+  expect_piece(3000.0, 2400.0, 5000.0, 0.0);
+  expect_piece(7000.0, 6000.0, inf, 0.0);
+  EXPECT_EQ(LineProfile().grade_piece(10.0).from_m, -inf);
+  EXPECT_EQ(LineProfile().grade_piece(10.0).to_m, inf);
+  // Walking with a hint, and jumping: the piece always holds x, with the lookup's value.
+  std::size_t hint = 0;
+  std::uint64_t r = 99;
+  for (int k = 0; k < 4000; ++k) {
+    double x;
+    if (k < 2000) {
+      x = -100.0 + 3.7 * k;
+    } else {
+      r = r * 6364136223846793005ULL + 1442695040888963407ULL;
+      x = -200.0 + static_cast<double>(r >> 11) * 0x1.0p-53 * 8400.0;
+    }
+    const LinePiece p = l.curve_piece(x, &hint);
+    ASSERT_TRUE(p.from_m <= x && x < p.to_m) << x;
+    ASSERT_EQ(p.value, l.curve_radius_m(x)) << x;
+    ASSERT_EQ(l.grade_piece(x).value, l.grade_permille(x)) << x;
   }
 }
 
