@@ -33,11 +33,12 @@ struct ReconstructionOptions {
   // (replay_start_s). A start under traction puts the whole effort on a train
   // with centred slack at once; the run-out that follows leaves the friction
   // gears on a path the real, gradually loaded train never took, and 120 s is
-  // not enough to forget it: on the generated fleet the entry tensile peaks
-  // after a traction start (163 of 400 scenes) were +3 % on average, sd 3.4 %,
-  // max +18 % at 120 s; at 240 s −0.3 %, sd 1.7 %, max +9.5 % (all 400 scenes
-  // within 15 %), for ~10 % more CPU. Starts under electric braking or idle
-  // gain little from the longer lead-in (sd 2.2 → 2.1 % on the 4 km scene).
+  // not enough to forget it: on the generated fleet the tensile peaks of the
+  // 13 km scene after a traction start (165 of its 200 passages) were +3.8 %
+  // on average, sd 3.4 %, max +18 % at 120 s; at 240 s −0.1 %, sd 1.7 %, max
+  // +9.5 % (all 400 scenes within 15 %), for ~10 % more CPU. Starts under
+  // electric braking or idle gain little from the longer lead-in (sd 2.2 →
+  // 2.1 % on the 4 km scene).
   // Values <= lead_in_s: lead_in_s always.
   double lead_in_traction_s = 240.0;
   std::string integrator = "newmark";
