@@ -1,10 +1,12 @@
 // The nightly batch on a fleet: trips per minute and where the time goes.
 //
 //   score_bench --fleet DIR [--replicate K] [--jobs N] [--line NAME|FILE] [--dt S]
-//               [--tolerance N] [--lead-in S] [--free-parameter mass|resistance|none] [--no-calibrate]
+//               [--tolerance N] [--lead-in S] [--lead-in-traction S]
+//               [--free-parameter mass|resistance|none] [--no-calibrate]
 //               [--keep-db FILE] [--json]
 //
-// --dt / --tolerance / --lead-in / --free-parameter / --no-calibrate change the reconstruction options
+// --dt / --tolerance / --lead-in / --lead-in-traction (0: off) / --free-parameter /
+// --no-calibrate change the reconstruction options
 // (default: the analysis defaults, i.e. what `ltdscore score` runs) to show
 // their cost; --keep-db copies the scored store to FILE, so runs with
 // different options can be compared scene by scene (tools/compare_runs.py).
@@ -97,7 +99,8 @@ int main(int argc, char** argv) {
     else if (a == "--no-calibrate") calibrate = false;
     else {
       std::cerr << "usage: score_bench --fleet DIR [--replicate K] [--jobs N] [--line NAME|FILE] "
-                   "[--dt S] [--tolerance N] [--lead-in S] [--free-parameter P] [--no-calibrate] "
+                   "[--dt S] [--tolerance N] [--lead-in S] [--lead-in-traction S] [--free-parameter P] "
+                   "[--no-calibrate] "
                    "[--keep-db FILE] "
                    "[--json]\n";
       return 2;
