@@ -1,11 +1,12 @@
 #include "engine/analysis/reconstruction.h"
 
 #include <algorithm>
-#include <optional>
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "engine/scenario.h"
 #include "engine/units.h"
@@ -220,24 +221,21 @@ double sse(const std::vector<double>& e) {
 // One scale by two Gauss–Newton steps on the rows `errors(value)` returns:
 // a forward difference at v0 gives v1, the secant through (v0, v1) gives v2;
 // the value with the smallest squared error among v0, v0 + delta, v1, v2 is
-// returned (bounded to [lo, hi]). `runs` counts the replays.
+// returned (bounded to [lo, hi]): always one of the values tried.
 template <class Errors>
-double fit_scale(Errors&& errors, double v0, double delta, double lo, double hi, int* runs) {
+double fit_scale(Errors&& errors, double v0, double delta, double lo, double hi) {
   const auto e0 = errors(v0);
   const auto ed = errors(v0 + delta);
-  *runs += 2;
   double best = v0, best_q = sse(e0);
   if (sse(ed) < best_q) best = v0 + delta, best_q = sse(ed);
   if (e0.empty()) return v0;
   const double v1 = std::clamp(v0 + delta * ls_step(e0, ed), lo, hi);
   if (v1 == v0) return best;
   const auto e1 = errors(v1);
-  ++*runs;
   if (sse(e1) < best_q) best = v1, best_q = sse(e1);
   const double v2 = std::clamp(v1 + (v1 - v0) * ls_step(e1, e0) * -1.0, lo, hi);
   if (std::abs(v2 - v1) > 1e-4 * std::abs(v1)) {
     const auto e2 = errors(v2);
-    ++*runs;
     if (sse(e2) < best_q) best = v2, best_q = sse(e2);
   }
   return best;
@@ -269,6 +267,13 @@ struct Trial {
   std::vector<double> fit_rows;  // the errors the fit uses
   std::vector<double> all_rows;  // every row's error since the last commit
 };
+
+// The trial of `value` (fit_scale returns a value it tried).
+Trial& tried(std::vector<Trial>& trials, double value) {
+  for (Trial& t : trials)
+    if (t.value == value) return t;
+  throw std::logic_error("calibration: no trial of the chosen value");
+}
 
 // Calibration on the coarse consist (see ReconstructionOptions). Every value a
 // fit tries is one replay; the committed run takes over the chosen trial's
@@ -342,16 +347,15 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
     };
     auto trial = [&](double value) {
       for (const Trial& t : free_trials)
-        if (t.value == value) return t.fit_rows;
+        if (t.value == value) return t.fit_rows;  // the base run, or a value tried twice
       Trial t{value, Replay(tl, frame, setup_for(value), line, so, span.t0), {}, {}};
       replay_free(t, free_end);
       free_trials.push_back(std::move(t));
       return free_trials.back().fit_rows;
     };
-    int runs = 0;
     const double v0 = free_trials.front().value;
     const double v = fit_scale(trial, v0, delta, mass ? o.mass_scale_min : o.scale_min,
-                               mass ? o.mass_scale_max : o.scale_max, &runs);
+                               mass ? o.mass_scale_max : o.scale_max);
     c.runs += static_cast<int>(free_trials.size()) - 1;  // v0 was the base run
     if (mass) {
       c.mass_scale = v;
@@ -360,13 +364,7 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
       c.resistance_scale = v;
       coarse.resistance_scale = c.resistance_scale;
     }
-    for (Trial& t : free_trials)
-      if (t.value == v) committed = std::move(t);
-    if (!committed) {  // fit_scale returns a value it tried; never taken
-      committed.emplace(Trial{v, Replay(tl, frame, coarse, line, so, span.t0), {}, {}});
-      replay_free(*committed, free_end);
-      ++c.runs;
-    }
+    committed = std::move(tried(free_trials, v));
   } else {
     committed = std::move(free_trials.front());  // the uncalibrated start
   }
@@ -393,21 +391,14 @@ Calibration calibrate(const ControlTimeline& tl, const KmPostFrame& frame,
       window.push_back(std::move(t));
       return window.back().all_rows;
     };
-    int runs = 0;
     const double scale =
         fit_scale(errors, nominal, kBrakeDelta * nominal, o.brake_scale_min * nominal,
-                  o.brake_scale_max * nominal, &runs);
+                  o.brake_scale_max * nominal);
     c.runs += static_cast<int>(window.size());
-    auto chosen = std::find_if(window.begin(), window.end(),
-                               [&](const Trial& t) { return t.value == scale; });
-    if (chosen != window.end()) {
-      run = std::move(chosen->replay);  // at `end`, brake efficiency `scale`
-      for (double e : chosen->all_rows) after.add(e);
-      c.brake.push_back({starts[j], scale, static_cast<int>(chosen->all_rows.size())});
-    } else {  // fit_scale returns a value it tried; never taken
-      run.sim().set_brake_efficiency_scale(scale);
-      c.brake.push_back({starts[j], scale, static_cast<int>(window.front().all_rows.size())});
-    }
+    Trial& chosen = tried(window, scale);
+    run = std::move(chosen.replay);  // at `end`, brake efficiency `scale`
+    for (double e : chosen.all_rows) after.add(e);
+    c.brake.push_back({starts[j], scale, static_cast<int>(chosen.all_rows.size())});
   }
   run.run_to(span.t1, after);
   c.after_kmh = after.mean();
