@@ -71,7 +71,10 @@ std::vector<RuleViolation> check_rules(const ControlTimeline& tl, const RuleOpti
     const Application& a = A[i];
     const int ai = static_cast<int>(i);
     const Sample& sb = S[a.start_row];
-    if (a.emergency) {
+    // A standstill brake test (an emergency test included) is a test, not a
+    // running brake: none of the running-brake rules applies to it.
+    if (a.standstill) {
+    } else if (a.emergency) {
       out.push_back(at_sample(sb, "emergency_application", a.speed_kmh, kNaN, "km/h",
                               fmt("emergency application at %.0f km/h", a.speed_kmh),
                               ai));
@@ -83,22 +86,28 @@ std::vector<RuleViolation> check_rules(const ControlTimeline& tl, const RuleOpti
                                     a.initial_reduction_kpa, o.min_initial_reduction_kpa),
                                 ai));
       }
-      if (a.reduction_kpa > max_cumulative) {
-        const auto& last = S[a.steps.back().row];
-        out.push_back(at_sample(last, "cumulative_reduction_high", a.reduction_kpa,
-                                max_cumulative, "kPa",
+      // The reduction made while running: a further reduction after the train
+      // has stopped (holding it) is no running brake.
+      const ReductionStep* deepest = nullptr;
+      for (const ReductionStep& st : a.steps)
+        if (S[st.row].speed_kmh > o.moving_kmh &&
+            (!deepest || st.reduction_kpa > deepest->reduction_kpa))
+          deepest = &st;
+      if (deepest && deepest->reduction_kpa > max_cumulative) {
+        out.push_back(at_sample(S[deepest->row], "cumulative_reduction_high",
+                                deepest->reduction_kpa, max_cumulative, "kPa",
                                 fmt("cumulative reduction %.0f kPa above %.0f kPa",
-                                    a.reduction_kpa, max_cumulative),
+                                    deepest->reduction_kpa, max_cumulative),
                                 ai));
       }
     }
     if (a.released && !a.standstill && a.release_speed_kmh > o.moving_kmh &&
         a.release_speed_kmh < o.min_release_speed_kmh) {
+      char msg[160];
+      std::snprintf(msg, sizeof msg, "release at %.0f km/h below %.0f km/h (%s)",
+                    a.release_speed_kmh, o.min_release_speed_kmh, o.train_class_label.c_str());
       out.push_back(at_sample(S[a.release_row], "release_speed_low", a.release_speed_kmh,
-                              o.min_release_speed_kmh, "km/h",
-                              fmt("release at %.0f km/h below %.0f km/h (heavy haul)",
-                                  a.release_speed_kmh, o.min_release_speed_kmh),
-                              ai));
+                              o.min_release_speed_kmh, "km/h", msg, ai));
     }
     if (a.released) {
       // Powering within the window after the release start.
@@ -115,7 +124,7 @@ std::vector<RuleViolation> check_rules(const ControlTimeline& tl, const RuleOpti
         }
       }
       // Re-application before the auxiliary reservoirs are recharged.
-      if (i + 1 < A.size()) {
+      if (i + 1 < A.size() && !A[i + 1].standstill) {
         const double gap = A[i + 1].t_s - a.release_t_s;
         const double need = recharge_time_s(o.key_points, a.reduction_kpa);
         if (gap < need) {

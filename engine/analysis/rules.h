@@ -13,7 +13,10 @@
 namespace ltd::analysis {
 
 struct RuleOptions {
-  double min_release_speed_kmh = 30.0;  // heavy haul (ordinary freight: 15)
+  // Lowest release speed while moving. The configured value is the heavy-haul
+  // one; rules_for_class() sets it from the train class (train_class.h).
+  double min_release_speed_kmh = 30.0;
+  std::string train_class_label = "heavy haul";  // named in the release-speed message
   double moving_kmh = 0.5;              // above = moving
   double min_initial_reduction_kpa = 50.0;
   double max_cumulative_reduction_kpa_600 = 170.0;  // standard >= 550 kPa

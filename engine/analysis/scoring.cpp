@@ -5,6 +5,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <tuple>
 #include <utility>
 
 namespace ltd::analysis {
@@ -79,11 +80,18 @@ ScoreProfile ScoreProfile::from_json(const nlohmann::json& j) {
 std::vector<SceneScore> score_scenes(std::span<const SceneIndicators> trips,
                                      const ScoreProfile& profile) {
   profile.validate();
-  using Key = std::pair<std::string, std::string>;
+  // A passage without any force indicator (not reconstructed) is never put
+  // beside reconstructed ones: it would take part 0 for what could not be
+  // computed, and rank last for it.
+  auto force_free = [](const SceneIndicators& t) {
+    return std::isnan(t.f_cmax_kn) && std::isnan(t.w_t_kwh);
+  };
+  using Key = std::tuple<std::string, std::string, bool>;
   std::map<Key, std::vector<std::size_t>> cohorts;
   for (std::size_t i = 0; i < trips.size(); ++i) {
-    cohorts[{trips[i].scene_id, trips[i].train_class}].push_back(i);
+    cohorts[{trips[i].scene_id, trips[i].train_class, force_free(trips[i])}].push_back(i);
   }
+  const double wtm = profile.w_t + profile.w_m;
   std::vector<SceneScore> out(trips.size());
   for (const auto& [key, members] : cohorts) {
     std::vector<double> runs;
@@ -115,10 +123,13 @@ std::vector<SceneScore> score_scenes(std::span<const SceneIndicators> trips,
       if (std::isnan(s.n_f)) s.missing.push_back("f_cmax");
       if (std::isnan(s.n_e)) s.missing.push_back("w_t");
       if (std::isnan(s.n_t)) s.missing.push_back("t_r");
+      s.force_free = std::get<2>(key);
+      // Force-free: the weights of what can be measured, rescaled to sum to 1.
+      const double scale = s.force_free && wtm > 0.0 ? 1.0 / wtm : 1.0;
       s.part_f = std::isnan(s.n_f) ? 0.0 : profile.w_f * s.n_f;
       s.part_e = std::isnan(s.n_e) ? 0.0 : profile.w_e * s.n_e;
-      s.part_t = std::isnan(s.n_t) ? 0.0 : profile.w_t * s.n_t;
-      s.part_m = profile.w_m * (t.omega_m ? 1.0 : 0.0);
+      s.part_t = std::isnan(s.n_t) ? 0.0 : scale * profile.w_t * s.n_t;
+      s.part_m = scale * profile.w_m * (t.omega_m ? 1.0 : 0.0);
       s.total = s.part_f + s.part_e + s.part_t + s.part_m;
     }
   }
@@ -144,7 +155,8 @@ void to_json(nlohmann::json& j, const SceneScore& s) {
        {"normalised", {{"f", s.n_f}, {"e", s.n_e}, {"t", s.n_t}}},
        {"parts", {{"f", s.part_f}, {"e", s.part_e}, {"t", s.part_t}, {"m", s.part_m}}},
        {"total", s.total},
-       {"missing", s.missing}};
+       {"missing", s.missing},
+       {"force_free", s.force_free}};
 }
 
 }  // namespace ltd::analysis

@@ -42,9 +42,14 @@ struct SceneScore {
   double part_f = 0.0, part_e = 0.0, part_t = 0.0, part_m = 0.0;  // weight × normalised
   double total = 0.0;                // sum of the parts, 0–1
   std::vector<std::string> missing;  // indicators absent for this trip (part 0)
+  // Scored force-free: the passage has neither F_cmax nor W_t (not
+  // reconstructed); its cohort is the force-free passages of the same scene
+  // and class, and w_t, w_m are rescaled to sum to 1 (docs/analysis.md §7).
+  bool force_free = false;
 };
 
-// One score per input, same order. Cohort = same scene_id and train_class.
+// One score per input, same order. Cohort = same scene_id and train_class,
+// and the same forces availability (force-free passages apart).
 std::vector<SceneScore> score_scenes(std::span<const SceneIndicators> trips,
                                      const ScoreProfile& profile);
 

@@ -121,6 +121,25 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
   double prev_p = kNaN;
   double last_high_t = -1e300;  // last time the pipe was above the emergency "from" level
   const double emergency_from = std_kpa - opt.emergency_from_below_standard_kpa;
+  const double charging_level = std_kpa - opt.charging_below_standard_kpa;
+  std::optional<ChargingPhase> charging;  // the pipe is being charged (no application)
+
+  auto start_charging = [&](std::size_t k, bool after_emergency) {
+    ChargingPhase c;
+    c.start_row = k;
+    c.t_s = S[k].t_s;
+    c.from_kpa = S[k].control_kpa;
+    c.after_emergency = after_emergency;
+    charging = c;
+  };
+  auto end_charging = [&](std::size_t k, bool complete) {
+    charging->end_row = k;
+    charging->end_t_s = S[k].t_s;
+    charging->to_kpa = S[k].control_kpa;
+    charging->complete = complete;
+    tl.charging.push_back(*charging);
+    charging.reset();
+  };
 
   auto start_app = [&](std::size_t k) {
     Application a;
@@ -147,6 +166,8 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
       a.initial_reduction_kpa = a.steps[s].reduction_kpa;
     }
     const std::size_t end = rel ? *rel : S.size() - 1;
+    const double t_full = a.steps.empty() ? a.t_s : a.steps.back().t_s;
+    a.held_s = std::max(0.0, S[end].t_s - t_full);
     a.standstill = true;
     for (std::size_t k = a.start_row; k <= end; ++k) {
       if (S[k].speed_kmh > opt.standstill_kmh) a.standstill = false;
@@ -180,11 +201,21 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
 
     if (!app) {
       if (!std::isnan(p)) {
-        if (p >= in_band || rising) candidate.reset();
-        if (p < in_band && (falling || std::isnan(prev_p)) && !candidate) candidate = k;
+        // The record opens on a pipe far below standard: it is being charged.
+        if (std::isnan(prev_p) && p < charging_level) start_charging(k, false);
+        if (charging) {
+          // Rises, holds and jitter while charging are no application; it ends
+          // once the pressure is within the application threshold of standard.
+          if (p > apply_at) end_charging(k, true);
+          candidate.reset();
+        } else {
+          if (p >= in_band || rising) candidate.reset();
+          if (p < in_band && (falling || std::isnan(prev_p)) && !candidate) candidate = k;
+        }
       }
       const bool pressure_app = !std::isnan(p) && p <= apply_at && candidate;
       if (pressure_app || ev_emergency || pressure_emergency) {
+        if (charging) end_charging(k, false);
         const std::size_t k0 = candidate.value_or(k);
         start_app(k0);
         // Replay the drop rows from the start to now as reduction steps.
@@ -202,7 +233,20 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
         if (p < min_p) add_step(k, p);
         if (falling) rise_start.reset();
         if (rising && !rise_start) rise_start = k;
-        if (p >= in_band) {
+        // Recharged: the control pressure back within the band; or, when the
+        // eq-res is read, the brake pipe back within the band after the eq-res
+        // rose (the eq-res row of the last step is not always written); or,
+        // after a drop below the charging level (an emergency), charged again
+        // to within the application threshold.
+        const bool pipe_back = have_eq && rise_start && !std::isnan(S[k].pipe_kpa) &&
+                               S[k].pipe_kpa >= in_band;
+        const bool deep = app->emergency || min_p < charging_level;
+        const bool recharged_deep = deep && rise_start && p > apply_at;
+        if (p >= in_band || pipe_back || recharged_deep) {
+          if (deep && rise_start) {  // the recharge of an emptied pipe: charging, not braking
+            start_charging(*rise_start, app->emergency);
+            end_charging(k, true);
+          }
           finish_app(rise_start ? *rise_start : k, "pressure");
         } else if (is_release_event(rows[k])) {
           finish_app(rise_start ? *rise_start : k, "event");
@@ -214,6 +258,32 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
     if (!std::isnan(p)) prev_p = p;
   }
   if (app) finish_app(std::nullopt, "");
+  if (charging) end_charging(S.size() - 1, false);
+
+  // Standstill tests: what each shows (depot-checks: minimum / full-service /
+  // over-reduction / emergency tests, the departure test >= 100 kPa held 60 s).
+  const double full_service = std_kpa >= 550.0 ? 170.0 : 140.0;
+  for (std::size_t i = 0; i < tl.applications.size(); ++i) {
+    const Application& a = tl.applications[i];
+    if (!a.standstill) continue;
+    StandstillTest t;
+    t.application = i;
+    t.t_s = a.t_s;
+    t.reduction_kpa = a.reduction_kpa;
+    t.held_s = a.held_s;
+    if (a.emergency)
+      t.kind = "emergency";
+    else if (a.reduction_kpa >= 40.0 && a.reduction_kpa <= 80.0)
+      t.kind = "minimum_reduction";
+    else if (std::abs(a.reduction_kpa - full_service) <= 20.0)
+      t.kind = "full_service";
+    else if (std::abs(a.reduction_kpa - 240.0) <= 20.0)
+      t.kind = "over_reduction";
+    else
+      t.kind = "reduction";
+    t.departure_test = !a.emergency && a.reduction_kpa >= 100.0 && a.held_s >= 60.0;
+    tl.tests.push_back(t);
+  }
 
   // 4. Flat control events, time-ordered (stable on row index).
   for (const auto& h : tl.handle_changes) {
@@ -335,6 +405,7 @@ void to_json(nlohmann::json& j, const Application& a) {
        {"steps", steps},
        {"emergency", a.emergency},
        {"kind", a.standstill ? "standstill_test" : "running"},
+       {"held_s", a.held_s},
        {"released", a.released}};
   if (a.released) {
     j["release"] = {{"row", a.release_row},
@@ -343,6 +414,18 @@ void to_json(nlohmann::json& j, const Application& a) {
                     {"speed_kmh", a.release_speed_kmh},
                     {"evidence", a.release_evidence}};
   }
+}
+
+void to_json(nlohmann::json& j, const StandstillTest& t) {
+  j = {{"application", t.application}, {"kind", t.kind},
+       {"t_s", t.t_s},                 {"reduction_kpa", t.reduction_kpa},
+       {"held_s", t.held_s},           {"departure_test", t.departure_test}};
+}
+
+void to_json(nlohmann::json& j, const ChargingPhase& c) {
+  j = {{"start_row", c.start_row}, {"end_row", c.end_row},   {"t_s", c.t_s},
+       {"end_t_s", c.end_t_s},     {"from_kpa", c.from_kpa}, {"to_kpa", c.to_kpa},
+       {"after_emergency", c.after_emergency}, {"complete", c.complete}};
 }
 
 void to_json(nlohmann::json& j, const HandleChange& h) {
@@ -363,6 +446,8 @@ void to_json(nlohmann::json& j, const ControlTimeline& t) {
        {"pressure_source", t.pressure_source},
        {"start_time_ms", t.start_time_ms},
        {"applications", t.applications},
+       {"standstill_tests", t.tests},
+       {"charging", t.charging},
        {"events", t.events}};
 }
 

@@ -29,6 +29,11 @@ struct TimelineOptions {
   double emergency_from_below_standard_kpa = 200.0;  // ... coming from above std − this ...
   double emergency_window_s = 10.0;         // ... within this many seconds = emergency
   double standstill_kmh = 0.5;              // speed at or below = standing
+  // Below standard − this the pipe is not charged (the record opens on it, or
+  // an emergency emptied it): it is being charged, and nothing there is a
+  // brake application. Below every service reduction (standard − 170 kPa)
+  // and over-reduction test (standard − 240 ± 20 kPa).
+  double charging_below_standard_kpa = 300.0;
   double level_change_min = 0.005;          // smaller level differences are no change
 };
 
@@ -73,6 +78,29 @@ struct Application {
   std::size_t release_row = 0;  // first rising row (C), or the 缓解 event row
   double release_t_s = kNaN, release_km_post_m = kNaN, release_speed_kmh = kNaN;
   std::string release_evidence;  // "pressure" | "event" | ""
+  // Time at the full reduction: from the last new minimum to the release
+  // start (to the end of the record when not released).
+  double held_s = 0.0;
+};
+
+// What a standstill brake test shows (depot checks, docs/analysis.md §1).
+struct StandstillTest {
+  std::size_t application = 0;  // index into ControlTimeline::applications
+  // "emergency" | "minimum_reduction" (40–80 kPa) | "full_service" (170 ± 20 kPa
+  // at 600, 140 ± 20 at 500) | "over_reduction" (240 ± 20 kPa) | "reduction"
+  std::string kind;
+  double t_s = 0.0, reduction_kpa = 0.0, held_s = 0.0;
+  // A reduction of >= 100 kPa held >= 60 s: the brake test required before departure.
+  bool departure_test = false;
+};
+
+// The pipe being charged from low pressure: not a brake application.
+struct ChargingPhase {
+  std::size_t start_row = 0, end_row = 0;
+  double t_s = 0.0, end_t_s = 0.0;
+  double from_kpa = 0.0, to_kpa = 0.0;  // control pressure at the start / the end
+  bool after_emergency = false;         // the recharge after an emergency application
+  bool complete = false;                // reached standard − application threshold
 };
 
 // A change of the handle (traction or electric-brake level).
@@ -101,6 +129,8 @@ struct ControlTimeline {
   std::vector<Sample> samples;
   std::vector<HandleChange> handle_changes;
   std::vector<Application> applications;
+  std::vector<StandstillTest> tests;      // one per standstill application, in order
+  std::vector<ChargingPhase> charging;    // time order
   std::vector<ControlEvent> events;
 
   // Piecewise-constant levels (the value of the last row at or before t_s).
@@ -124,6 +154,8 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
                                const TimelineOptions& options = {});
 
 void to_json(nlohmann::json& j, const Application& a);
+void to_json(nlohmann::json& j, const StandstillTest& t);
+void to_json(nlohmann::json& j, const ChargingPhase& c);
 void to_json(nlohmann::json& j, const HandleChange& h);
 void to_json(nlohmann::json& j, const ControlEvent& e);
 void to_json(nlohmann::json& j, const ControlTimeline& t);  // without the samples

@@ -8,25 +8,50 @@
 namespace ltd::analysis {
 
 std::string train_class_of(const ingest::TripHeader& h) {
-  if (!h.gross_t || !(*h.gross_t > 0.0)) return "unknown";
-  const long t = std::lround(*h.gross_t / 1000.0) * 1000;
-  return std::to_string(t) + "t";
+  return cohort_class(classify_train(h));
+}
+
+std::vector<BrakeCycle> find_trip_cycles(const ControlTimeline& tl,
+                                         const KeyPointOptions& options) {
+  if (tl.samples.empty()) return {};
+  ScenePassage whole;
+  whole.entered = true;
+  whole.t_enter_s = tl.samples.front().t_s;
+  whole.t_exit_s = tl.samples.back().t_s;
+  std::vector<BrakeCycle> cycles = find_cycles(tl, Scene{}, whole, KmPostFrame{}, options);
+  for (BrakeCycle& c : cycles)
+    for (KeyPoint* k : {&c.b, &c.c_prime, &c.c, &c.c_dprime, &c.d}) k->position_m = kNaN;
+  return cycles;
 }
 
 TripAnalysis analyze_trip(const TripInput& in, const AnalysisOptions& o) {
   if (!in.header) throw std::invalid_argument("analyze_trip: header is required");
   TripAnalysis out;
   out.trip_id = in.trip_id;
-  out.train_class = in.train_class.empty() ? train_class_of(*in.header) : in.train_class;
+  out.train = classify_train(*in.header, o.rules, o.train_class);
+  out.train_class = in.train_class.empty() ? cohort_class(out.train) : in.train_class;
+  const RuleOptions rules = rules_for_class(o.rules, out.train);
   out.timeline = build_timeline(*in.header, in.rows, o.timeline);
-  out.violations = check_rules(out.timeline, o.rules);
-  if (!in.line) return out;
+  out.violations = check_rules(out.timeline, rules);
+  if (!in.line) {
+    out.has_line = false;
+    out.forces.reason = in.no_line_reason.empty() ? "no line profile" : in.no_line_reason;
+    out.cycles = find_trip_cycles(out.timeline, rules.key_points);
+    return out;
+  }
+  if (!in.train) {
+    out.forces.reason = in.no_train_reason.empty() ? "no consist" : in.no_train_reason;
+  } else if (!o.reconstruct) {
+    out.forces.reason = "reconstruction switched off";
+  } else {
+    out.forces.available = true;
+  }
   for (const Scene& sc : detect_long_downgrades(*in.line, in.line_id, in.frame, o.scenes)) {
     SceneResult r;
     r.scene = sc;
     r.passage = find_passage(out.timeline, sc, in.frame);
     if (!r.passage.entered) continue;
-    r.cycles = find_cycles(out.timeline, sc, r.passage, in.frame, o.rules.key_points);
+    r.cycles = find_cycles(out.timeline, sc, r.passage, in.frame, rules.key_points);
     double f_cmax = kNaN;
     if (o.reconstruct && in.train && r.passage.complete) {
       r.reconstruction = reconstruct_scene(out.timeline, sc, r.passage, in.frame, *in.train,
@@ -37,7 +62,7 @@ TripAnalysis analyze_trip(const TripInput& in, const AnalysisOptions& o) {
             std::abs(r.reconstruction->max_compressive.force_kn) > r.reconstruction->max_tensile.force_kn
                 ? r.reconstruction->max_compressive
                 : r.reconstruction->max_tensile;
-        for (auto& v : check_coupler_force(sc.id, p.force_kn, p.t_s, p.km_post_m, o.rules)) {
+        for (auto& v : check_coupler_force(sc.id, p.force_kn, p.t_s, p.km_post_m, rules)) {
           out.violations.push_back(std::move(v));
         }
       }
@@ -74,9 +99,13 @@ void to_json(nlohmann::json& j, const SceneResult& s) {
 void to_json(nlohmann::json& j, const TripAnalysis& t) {
   j = {{"trip_id", t.trip_id},
        {"train_class", t.train_class},
+       {"train", t.train},
        {"timeline", t.timeline},
+       {"forces", {{"available", t.forces.available},
+                   {"reason", t.forces.available ? nlohmann::json() : nlohmann::json(t.forces.reason)}}},
        {"scenes", t.scenes},
        {"violations", t.violations}};
+  if (!t.has_line) j["cycles"] = t.cycles;
 }
 
 }  // namespace ltd::analysis

@@ -83,6 +83,31 @@ TEST(Scoring, MissingIndicatorsAndDefaultPlan) {
   EXPECT_DOUBLE_EQ(s[2].n_t, 0.0);
 }
 
+TEST(Scoring, PassagesWithoutForcesAreScoredForceFreeInACohortOfTheirOwn) {
+  // a, b reconstructed; c, d not (no consist): c and d never sit beside a and
+  // b, and their total is w_t n_t + w_m ω_m rescaled by 1 / (w_t + w_m).
+  const auto a = trip("a", 1000, 100, 300, 1);
+  const auto b = trip("b", 2000, 300, 300, 0);
+  const auto c = trip("c", kNaN, kNaN, 300, 1);
+  const auto d = trip("d", kNaN, kNaN, 340, 0);
+  const auto p = ScoreProfile::safety_first();  // 0.4, 0.25, 0.25, 0.1
+  const auto s = score_scenes(std::vector<SceneIndicators>{a, b, c, d}, p);
+  const auto alone = score_scenes(std::vector<SceneIndicators>{a, b}, p);
+  for (int i : {0, 1}) {  // the reconstructed cohort is as if c and d did not exist
+    EXPECT_FALSE(s[i].force_free);
+    EXPECT_EQ(s[i].cohort_size, 2);
+    EXPECT_DOUBLE_EQ(s[i].total, alone[i].total);
+  }
+  EXPECT_TRUE(s[2].force_free);
+  EXPECT_EQ(s[2].cohort_size, 2);
+  EXPECT_EQ(s[2].missing, (std::vector<std::string>{"f_cmax", "w_t"}));
+  EXPECT_DOUBLE_EQ(s[2].total, 1.0);  // on plan, conforming: the best force-free passage
+  EXPECT_DOUBLE_EQ(s[3].total, 0.0);  // 40 s off plan, not conforming
+  EXPECT_DOUBLE_EQ(s[2].part_t, 0.25 / 0.35);
+  EXPECT_DOUBLE_EQ(s[2].part_m, 0.1 / 0.35);
+  EXPECT_EQ(nlohmann::json(s[2])["force_free"], true);
+}
+
 TEST(Scoring, CustomProfileFromJson) {
   const auto p = ScoreProfile::from_json(
       nlohmann::json{{"name", "depot"}, {"w_f", 0.5}, {"w_e", 0.2}, {"w_t", 0.2}, {"w_m", 0.1}});
