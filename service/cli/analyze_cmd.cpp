@@ -39,9 +39,24 @@ void print_text(const nlohmann::json& out) {
     return;
   }
   const nlohmann::json& a = out["analysis"];
-  std::cout << "train class " << a["train_class"].get<std::string>() << ", "
-            << a["timeline"]["applications"].size() << " air brake applications, "
+  std::cout << "train class " << a["train_class"].get<std::string>();
+  if (a.contains("train") && a["train"].is_object())
+    std::cout << " (" << a["train"]["class"].get<std::string>() << ": "
+              << a["train"]["basis"].get<std::string>() << ")";
+  std::cout << ", " << a["timeline"]["applications"].size() << " air brake applications, "
             << a["violations"].size() << " rule violations\n";
+  if (a.contains("forces") && !a["forces"].value("available", true))
+    std::cout << "forces: not available (" << a["forces"]["reason"].get<std::string>() << ")\n";
+  if (a.contains("timeline") && a["timeline"].contains("standstill_tests"))
+    for (const auto& t : a["timeline"]["standstill_tests"])
+      std::cout << "standstill test at " << num(t["t_s"], "s") << ": " << t["kind"].get<std::string>()
+                << ", " << num(t["reduction_kpa"], "kPa") << " held " << num(t["held_s"], "s")
+                << "\n";
+  if (a.contains("cycles"))
+    for (const auto& c : a["cycles"])
+      std::cout << "cycle (whole trip): B " << num(c["B"]["speed_kmh"], "km/h") << " at "
+                << num(c["B"]["km_post_m"], "m") << ", reduction " << num(c["reduction_kpa"], "kPa")
+                << ", C " << num(c["C"]["speed_kmh"], "km/h") << "\n";
   for (const auto& s : a["scenes"]) {
     const auto& ind = s["indicators"];
     std::cout << "scene " << s["scene"]["id"].get<std::string>() << ": "

@@ -43,6 +43,7 @@ nlohmann::json summary_json(const ltd::store::BatchSummary& s) {
           {"trips_total", s.trips_total},
           {"trips_done", s.trips_done},
           {"trips_ok", s.trips_ok},
+          {"trips_without_line", s.trips_without_line},
           {"trips_failed", s.trips_failed},
           {"run_trips_failed", s.run_trips_failed},
           {"abandoned_runs", s.abandoned_runs},
@@ -126,11 +127,16 @@ int run(const Opts& o) {
       std::cout << "nothing to score: every trip has a current analysis"
                 << (s.refreshed ? " (cohort scores refreshed)" : "") << "\n";
     } else {
-      std::printf("run %lld%s: %lld trips scored (%lld ok, %lld failed) in %.1f s, %.1f trips/min"
+      const std::string no_line =
+          s.trips_without_line > 0
+              ? ", " + std::to_string(s.trips_without_line) + " without a line profile (no forces)"
+              : "";
+      std::printf("run %lld%s: %lld trips scored (%lld ok%s, %lld failed) in %.1f s, %.1f trips/min"
                   "%s\n",
                   static_cast<long long>(*s.run_id), s.resumed ? " (resumed)" : "",
                   static_cast<long long>(s.trips_done), static_cast<long long>(s.trips_ok),
-                  static_cast<long long>(s.trips_failed), s.timings.wall_s, s.trips_per_min(),
+                  no_line.c_str(), static_cast<long long>(s.trips_failed), s.timings.wall_s,
+                  s.trips_per_min(),
                   s.refreshed ? (", " + std::to_string(s.scores) + " scores refreshed").c_str()
                               : "");
     }

@@ -91,7 +91,8 @@ nlohmann::json to_json(const analysis::AnalysisOptions& o) {
         {"emergency_from_below_standard_kpa", tl.emergency_from_below_standard_kpa},
         {"emergency_window_s", tl.emergency_window_s},
         {"standstill_kmh", tl.standstill_kmh},
-        {"level_change_min", tl.level_change_min}}},
+        {"level_change_min", tl.level_change_min},
+        {"charging_below_standard_kpa", tl.charging_below_standard_kpa}}},
       {"scenes",
        {{"max_grade_permille", sc.max_grade_permille},
         {"min_length_m", sc.min_length_m},
@@ -119,6 +120,10 @@ nlohmann::json to_json(const analysis::AnalysisOptions& o) {
         {"eb_full_level", co.eb_full_level},
         {"max_eb_changes", co.max_eb_changes},
         {"coupler_force_limit_kn", co.coupler_force_limit_kn}}},
+      {"train_class",
+       {{"heavy_haul_min_cars", o.train_class.heavy_haul_min_cars},
+        {"heavy_haul_min_gross_t", o.train_class.heavy_haul_min_gross_t},
+        {"ordinary_min_release_speed_kmh", o.train_class.ordinary_min_release_speed_kmh}}},
       {"reconstruction", nlohmann::json(re)},
       {"reconstruct", o.reconstruct}};
 }
@@ -180,8 +185,10 @@ TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
     return out;
   }
   out.context_s = seconds_since(t0);
-  out.line_name = ctx.line->def.name;
-  out.line_version = ctx.line->version;
+  if (ctx.line) {
+    out.line_name = ctx.line->def.name;
+    out.line_version = ctx.line->version;
+  }
   out.consist_source = ctx.consist_source;
   out.consist_note = ctx.consist_note;
   if (trip.rows.empty()) {
@@ -193,9 +200,11 @@ TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
   in.header = &trip.header;
   in.rows = trip.rows;
   in.line = ctx.profile.get();
-  in.line_id = ctx.line->def.name;
+  in.no_line_reason = ctx.no_line_reason;
+  if (ctx.line) in.line_id = ctx.line->def.name;
   in.frame = analysis::KmPostFrame{ctx.origin_km_post_m, ctx.direction};
   in.train = ctx.train.get();
+  if (!in.train) in.no_train_reason = ctx.consist_note;
   t0 = Clock::now();
   try {
     out.analysis = analysis::analyze_trip(in, options);
@@ -271,6 +280,37 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
         "n_cprime_cdprime, n_cdprime_d, eb_max_level, release_time_s, recharge_needed_s, "
         "recharge_ok, emergency) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, "
         "?13, ?14, ?15, ?16, ?17, ?18, ?19)");
+    // One row per present key point of each cycle; scene_id "" = the whole
+    // trip (a trip analysed without a line profile has no scenes).
+    auto insert_key_points = [&](const std::string& scene_id,
+                                 const std::vector<analysis::BrakeCycle>& cycles) {
+      for (std::size_t c = 0; c < cycles.size(); ++c) {
+        const analysis::BrakeCycle& cy = cycles[c];
+        const analysis::KeyPoint* pts[] = {&cy.b, &cy.c_prime, &cy.c, &cy.c_dprime, &cy.d};
+        for (int k = 0; k < 5; ++k) {
+          const analysis::KeyPoint& p = *pts[k];
+          if (!p.present) continue;
+          kp.bind(1, run_id).bind(2, o.trip_id).bind(3, scene_id);
+          kp.bind(4, static_cast<std::int64_t>(c)).bind(5, point_name(k));
+          bind_real(kp, 6, p.t_s);
+          bind_real(kp, 7, p.km_post_m);
+          bind_real(kp, 8, p.speed_kmh);
+          if (std::isfinite(p.t_s)) bind_real(kp, 9, a.timeline.eb_level_at(p.t_s));
+          bind_real(kp, 10, cy.reduction_kpa);
+          bind_real(kp, 11, cy.initial_reduction_kpa);
+          bind_real(kp, 12, cy.n_b_cprime);
+          bind_real(kp, 13, cy.n_cprime_cdprime);
+          bind_real(kp, 14, cy.n_cdprime_d);
+          bind_real(kp, 15, cy.eb_max_level);
+          bind_real(kp, 16, cy.release_time_s);
+          bind_real(kp, 17, cy.recharge_needed_s);
+          kp.bind(18, cy.recharge_ok ? 1 : 0).bind(19, cy.emergency ? 1 : 0);
+          kp.run();
+          kp.reset();
+        }
+      }
+    };
+    insert_key_points("", a.cycles);
     for (const auto& s : a.scenes) {
       const analysis::SceneIndicators& ind = s.indicators;
       sr.bind(1, run_id).bind(2, o.trip_id).bind(3, s.scene.id).bind(4, ind.train_class);
@@ -310,31 +350,7 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
         ss.run();
         ss.reset();
       }
-      for (std::size_t c = 0; c < s.cycles.size(); ++c) {
-        const analysis::BrakeCycle& cy = s.cycles[c];
-        const analysis::KeyPoint* pts[] = {&cy.b, &cy.c_prime, &cy.c, &cy.c_dprime, &cy.d};
-        for (int k = 0; k < 5; ++k) {
-          const analysis::KeyPoint& p = *pts[k];
-          if (!p.present) continue;
-          kp.bind(1, run_id).bind(2, o.trip_id).bind(3, s.scene.id);
-          kp.bind(4, static_cast<std::int64_t>(c)).bind(5, point_name(k));
-          bind_real(kp, 6, p.t_s);
-          bind_real(kp, 7, p.km_post_m);
-          bind_real(kp, 8, p.speed_kmh);
-          if (std::isfinite(p.t_s)) bind_real(kp, 9, a.timeline.eb_level_at(p.t_s));
-          bind_real(kp, 10, cy.reduction_kpa);
-          bind_real(kp, 11, cy.initial_reduction_kpa);
-          bind_real(kp, 12, cy.n_b_cprime);
-          bind_real(kp, 13, cy.n_cprime_cdprime);
-          bind_real(kp, 14, cy.n_cdprime_d);
-          bind_real(kp, 15, cy.eb_max_level);
-          bind_real(kp, 16, cy.release_time_s);
-          bind_real(kp, 17, cy.recharge_needed_s);
-          kp.bind(18, cy.recharge_ok ? 1 : 0).bind(19, cy.emergency ? 1 : 0);
-          kp.run();
-          kp.reset();
-        }
-      }
+      insert_key_points(s.scene.id, s.cycles);
     }
     Statement rv = db.prepare(
         "INSERT INTO rule_violations (run_id, trip_id, seq, rule_id, t_s, km_post_m, value, "

@@ -318,6 +318,7 @@ BatchSummary run_batch(Store& store, const BatchOptions& o) {
       ++s.trips_done;
       if (out.ok) {
         ++s.trips_ok;
+        if (out.line_name.empty()) ++s.trips_without_line;
       } else {
         ++s.trips_failed;
         s.failures.emplace_back(out.trip_id, out.error);

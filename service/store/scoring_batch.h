@@ -55,6 +55,7 @@ struct BatchSummary {
   std::int64_t trips_total = 0;        // trips of the run (including resumed ones)
   std::int64_t trips_done = 0;         // written by this batch
   std::int64_t trips_ok = 0, trips_failed = 0;  // of this batch
+  std::int64_t trips_without_line = 0;  // ok trips of this batch analysed without a line profile
   std::int64_t run_trips_failed = 0;   // failed trips of the whole run (resumed part too)
   std::int64_t abandoned_runs = 0;     // dead runs of other kinds marked failed
   bool complete = false;               // the run reached status complete

@@ -122,17 +122,19 @@ TripContext resolve_trip_context(Connection& db, const StoredTrip& trip,
   } else {
     std::optional<std::string> route = trip.header.route;
     for (std::size_t i = 0; !route && i < trip.rows.size(); ++i) route = trip.rows[i].route_id;
-    if (!route)
-      throw TripLoadError("trip has no route (交路号) and no --line was given");
-    c.line = latest_line_for_route(db, *route);
-    if (!c.line)
-      throw TripLoadError("no line profile for route \"" + *route +
-                          "\" (import one with `ltdscore line import` or pass --line)");
+    if (!route) {
+      c.no_line_reason = "no line profile: the trip has no route (交路号)";
+    } else {
+      c.line = latest_line_for_route(db, *route);
+      if (!c.line) c.no_line_reason = "no line profile for route " + *route;
+    }
   }
-  const TravelProfile tp = to_travel(c.line->def);
-  c.profile = std::make_unique<engine::LineProfile>(to_engine_profile(tp));
-  c.origin_km_post_m = tp.origin_km * 1000.0;
-  c.direction = tp.direction == KmDirection::kIncreasing ? 1 : -1;
+  if (c.line) {
+    const TravelProfile tp = to_travel(c.line->def);
+    c.profile = std::make_unique<engine::LineProfile>(to_engine_profile(tp));
+    c.origin_km_post_m = tp.origin_km * 1000.0;
+    c.direction = tp.direction == KmDirection::kIncreasing ? 1 : -1;
+  }
 
   const engine::Catalogue& cat = engine::Catalogue::builtin();
   const std::string formation =

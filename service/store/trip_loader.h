@@ -42,7 +42,10 @@ struct TripContextOptions {
 
 // A trip made ready for analysis: the line in the engine's frame and the train.
 struct TripContext {
-  std::optional<StoredLine> line;  // always set on success
+  // Unset when no stored line profile covers the trip's route (or the trip
+  // has no route): the trip is then analysed without one, no_line_reason says why.
+  std::optional<StoredLine> line;
+  std::string no_line_reason;  // e.g. "no line profile for route 5"
   std::unique_ptr<engine::LineProfile> profile;
   double origin_km_post_m = 0.0;
   int direction = 1;  // KmPostFrame::direction
@@ -53,9 +56,10 @@ struct TripContext {
   std::string consist_note;
 };
 
-// Resolves the line (throws TripLoadError "no line profile for route ..."
-// when none) and the consist of `trip`. A formation that does not parse
-// throws TripLoadError too; missing header facts give train = null.
+// Resolves the line and the consist of `trip`. No line for the trip's route
+// (or no route) is no error: line stays unset with no_line_reason. A --line
+// NAME that is not stored, or a formation that does not parse, throws
+// TripLoadError; missing header facts give train = null.
 TripContext resolve_trip_context(Connection& db, const StoredTrip& trip,
                                  const TripContextOptions& options);
 

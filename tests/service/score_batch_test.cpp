@@ -224,8 +224,8 @@ TEST(ScoreBatch, TwoShardsEqualOneProcess) {
 
 TEST(ScoreBatch, FailingTripIsRecordedAndTheBatchGoesOn) {
   Fixture f;
-  auto r = ingest::ingest_bytes(f.store, fixture_variant("5000", "99"), "route99.csv");
-  ASSERT_EQ(r.status, ingest::IngestStatus::kIngested);
+  auto r = ingest::ingest_bytes(f.store, bad_formation_variant("5000"), "bad_formation.csv");
+  ASSERT_EQ(r.status, ingest::IngestStatus::kIngested) << r.error;
   const std::int64_t bad = *r.trip_id;
   const BatchSummary s = run_batch(f.store, test_batch_options());
   EXPECT_TRUE(s.complete);
@@ -235,7 +235,7 @@ TEST(ScoreBatch, FailingTripIsRecordedAndTheBatchGoesOn) {
   EXPECT_EQ(s.run_trips_failed, 1);
   ASSERT_EQ(s.failures.size(), 1u);
   EXPECT_EQ(s.failures[0].first, bad);
-  EXPECT_NE(s.failures[0].second.find("no line profile for route \"99\""), std::string::npos)
+  EXPECT_NE(s.failures[0].second.find("formation \"NOPE×3\""), std::string::npos)
       << s.failures[0].second;
   auto& db = f.store.db();
   EXPECT_EQ(rows(db, "SELECT status, error IS NOT NULL, analysis IS NULL FROM "
@@ -244,7 +244,7 @@ TEST(ScoreBatch, FailingTripIsRecordedAndTheBatchGoesOn) {
   EXPECT_EQ(count(db, "SELECT trips_failed FROM analysis_runs"), 1);
   // A failed trip has a current analysis too: the next batch does not retry it ...
   EXPECT_EQ(run_batch(f.store, test_batch_options()).trips_done, 0);
-  // ... until the parameters change (here: a line for its route is imported).
+  // ... until the parameters change (here: another line is imported).
   std::string line = kFixtureLine;
   line.replace(line.find("fixture-line"), 12, "route99-line");
   line.replace(line.find("[\"12\"]"), 6, "[\"99\"]");
@@ -252,21 +252,48 @@ TEST(ScoreBatch, FailingTripIsRecordedAndTheBatchGoesOn) {
   const BatchSummary s2 = run_batch(f.store, test_batch_options());
   EXPECT_NE(s2.parameter_hash, s.parameter_hash);
   EXPECT_EQ(s2.trips_done, 5);
-  EXPECT_EQ(s2.trips_failed, 0);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM current_trip_analyses WHERE status = 'ok'"), 5);
+  EXPECT_EQ(s2.trips_failed, 1);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM current_trip_analyses WHERE status = 'ok'"), 4);
 }
 
-TEST(ScoreBatch, NoLineMeansEveryTripFailsWithAClearError) {
+TEST(ScoreBatch, NoLineIsNoFailureAndAnImportedLineIsPickedUp) {
   Fixture f(0, /*line=*/false);
+  auto& db = f.store.db();
   const BatchSummary s = run_batch(f.store, test_batch_options());
   EXPECT_TRUE(s.complete);
-  EXPECT_EQ(s.trips_failed, 4);
-  for (const auto& [id, err] : s.failures)
-    EXPECT_NE(err.find("import one with `ltdscore line import` or pass --line"),
-              std::string::npos);
-  // No scene results: the refresh writes an empty cohort.
+  EXPECT_EQ(s.trips_ok, 4);
+  EXPECT_EQ(s.trips_failed, 0);
+  // Analysed from the record alone: forces not available with the reason,
+  // the cycles of the whole trip stored under scene_id "", no scene results.
+  EXPECT_EQ(rows(db, "SELECT DISTINCT status, line_name IS NULL, scenes, "
+                     "json_extract(analysis, '$.forces.available'), "
+                     "json_extract(analysis, '$.forces.reason') FROM current_trip_analyses"),
+            (std::vector<std::string>{"ok|1|0|0|no line profile for route 12"}));
+  EXPECT_EQ(count(db, "SELECT count(*) FROM current_scene_results"), 0);
+  const std::int64_t trip_points =
+      count(db, "SELECT count(*) FROM current_key_points WHERE scene_id = ''");
+  EXPECT_GT(trip_points, 0);
+  EXPECT_EQ(count(db, "SELECT count(DISTINCT trip_id) FROM current_key_points WHERE scene_id = '' "
+                      "AND point = 'B'"),
+            4);
+  // No scene results: the refresh writes an empty cohort; no trip is ranked.
   EXPECT_TRUE(s.refreshed);
   EXPECT_EQ(s.scores, 0);
+  // Nothing changed: nothing to do.
+  EXPECT_EQ(run_batch(f.store, test_batch_options()).trips_done, 0);
+
+  // The line for route 12 is imported: the next batch analyses every trip again.
+  import_fixture_line(f.store);
+  const BatchSummary s2 = run_batch(f.store, test_batch_options());
+  EXPECT_NE(s2.parameter_hash, s.parameter_hash);
+  EXPECT_EQ(s2.trips_done, 4);
+  EXPECT_EQ(s2.trips_failed, 0);
+  EXPECT_EQ(rows(db, "SELECT DISTINCT line_name, json_extract(analysis, '$.forces.available') "
+                     "FROM current_trip_analyses"),
+            (std::vector<std::string>{"fixture-line|1"}));
+  EXPECT_GT(count(db, "SELECT count(*) FROM current_scene_results"), 0);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM current_key_points WHERE scene_id = ''"), 0);
+  EXPECT_GT(s2.scores, 0);
 }
 
 TEST(ScoreBatch, StoppedBatchIsInvisibleAndTheNextContinuesIt) {

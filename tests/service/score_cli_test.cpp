@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <thread>
 
+#include "tests/analysis/real_lkj.h"
 #include "tests/service/score_test_util.h"
 
 namespace ltd::score_test {
@@ -54,9 +55,9 @@ struct CliFixture {
 
 TEST(ScoreCli, JsonSummaryExitCodesAndIdempotence) {
   CliFixture f(0);
-  {  // one trip without a line for its route
+  {  // one trip whose header formation does not parse
     store::Store s(f.db);
-    auto r = ingest::ingest_bytes(s, fixture_variant("5000", "99"), "route99.csv");
+    auto r = ingest::ingest_bytes(s, bad_formation_variant("5000"), "bad_formation.csv");
     ASSERT_EQ(r.status, ingest::IngestStatus::kIngested);
   }
   Result r = f.score("--jobs 2 --json");
@@ -219,6 +220,100 @@ TEST(ScoreCli, GeneratedFleet) {
   const store::BatchSummary rb = store::run_batch(s, r);
   EXPECT_EQ(rb.trips_done, trips);
   expect_same(before, current_results(s.db()));
+}
+
+}  // namespace
+}  // namespace ltd::score_test
+
+namespace ltd::score_test {
+namespace {
+
+// A line for the real export's route 5: flat but for a -8 ‰ downgrade from
+// km 20 to 24 (the record passes it at 56-73 km/h around 19:03-19:08).
+constexpr const char* kRoute5Line = R"({
+  "format": "ltd-line/1", "name": "route5-test", "routes": ["5"],
+  "km_direction": "increasing", "origin_km": 0.0,
+  "grades": [{"from_km": 0.0, "to_km": 20.0, "permille": 0.0},
+             {"from_km": 20.0, "to_km": 24.0, "permille": -8.0},
+             {"from_km": 24.0, "to_km": 200.0, "permille": 0.0}],
+  "curves": [], "speed_limits": [{"from_km": 0.0, "to_km": 200.0, "limit_kmh": 85}],
+  "points": []
+})";
+
+TEST(ScoreCli, RealTripScoredWithoutALineAndAgainOnceItIsImported) {
+  LTD_REQUIRE_REAL_TRIP();
+  TempDir dir;
+  const std::string db = (dir.path() / "store.db").string();
+  const std::string err = " 2>>" + (dir.path() / "stderr.txt").string();
+  ASSERT_EQ(sh(bin() + " ingest " + testing::real_trip_csv().string() + " --db " + db + err)
+                .exit_code,
+            0);
+  Result r = sh(bin() + " score --db " + db + " --json" + err);
+  ASSERT_EQ(r.exit_code, 0) << r.out << read_file(dir.path() / "stderr.txt");
+  nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["trips_ok"], 1);
+  EXPECT_EQ(j["trips_failed"], 0);
+  EXPECT_EQ(j["trips_without_line"], 1);
+
+  Result a = sh(bin() + " analyze 1 --db " + db + " --json" + err);
+  ASSERT_EQ(a.exit_code, 0) << a.out;
+  nlohmann::json out = nlohmann::json::parse(a.out);
+  EXPECT_EQ(out["source"], "projection");
+  EXPECT_EQ(out["status"], "ok");
+  const nlohmann::json& an = out["analysis"];
+  EXPECT_EQ(an["forces"]["available"], false);
+  EXPECT_EQ(an["forces"]["reason"], "no line profile for route 5");
+  EXPECT_TRUE(an["scenes"].empty());
+  EXPECT_FALSE(an["cycles"].empty());
+  // Charging 0 -> 600 kPa over the first 274 s: no application, no violation.
+  for (const auto& ap : an["timeline"]["applications"]) EXPECT_GT(ap["t_s"].get<double>(), 274.0);
+  for (const auto& v : an["violations"]) EXPECT_GT(v["t_s"].get<double>(), 274.0) << v.dump();
+  int emergencies = 0;
+  for (const auto& ap : an["timeline"]["applications"])
+    if (ap["emergency"].get<bool>()) {
+      ++emergencies;
+      EXPECT_NEAR(ap["speed_kmh"].get<double>(), 74.0, 1.0);
+    }
+  EXPECT_EQ(emergencies, 1);
+  if (an["train"]["gross_t"].is_number()) {  // the header facts after LKJ开始 parsed
+    EXPECT_EQ(an["train"]["class"], "ordinary_freight");
+    EXPECT_EQ(an["train"]["gross_t"], 1529.0);
+    EXPECT_EQ(an["train"]["cars"], 50);
+  }
+  {
+    store::Store s(db);
+    EXPECT_GT(count(s.db(), "SELECT count(*) FROM current_key_points WHERE scene_id = ''"), 0);
+    EXPECT_EQ(count(s.db(), "SELECT count(*) FROM current_scores"), 0);  // not ranked
+  }
+
+  // The line for route 5 is imported: the next `score` analyses the trip again.
+  const fs::path line = dir.path() / "route5.json";
+  {
+    std::ofstream(line) << kRoute5Line;
+  }
+  ASSERT_EQ(sh(bin() + " line import " + line.string() + " --db " + db + err).exit_code, 0);
+  r = sh(bin() + " score --db " + db + " --json" + err);
+  ASSERT_EQ(r.exit_code, 0) << r.out << read_file(dir.path() / "stderr.txt");
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["trips_done"], 1);
+  EXPECT_EQ(j["trips_ok"], 1);
+  EXPECT_EQ(j["trips_without_line"], 0);
+  out = nlohmann::json::parse(sh(bin() + " analyze 1 --db " + db + " --json" + err).out);
+  if (out["analysis"]["train"]["gross_t"].is_number()) {  // a consist from 总重 / 辆数
+    EXPECT_EQ(out["analysis"]["forces"]["available"], true) << out["analysis"]["forces"].dump();
+  } else {  // the line is there; what is missing now is the consist
+    EXPECT_EQ(out["analysis"]["forces"]["reason"],
+              "no formation and no 总重/辆数 in the header: no reconstruction");
+  }
+  EXPECT_FALSE(out["analysis"].contains("cycles"));
+  ASSERT_EQ(out["analysis"]["scenes"].size(), 1u);
+  EXPECT_EQ(out["analysis"]["scenes"][0]["scene"]["id"], "route5-test:20.000-24.000");
+  store::Store s(db);
+  EXPECT_EQ(count(s.db(), "SELECT count(*) FROM current_key_points WHERE scene_id = ''"), 0);
+  EXPECT_EQ(count(s.db(), "SELECT count(*) FROM current_trip_analyses WHERE line_name = "
+                          "'route5-test'"),
+            1);
+  EXPECT_EQ(count(s.db(), "SELECT count(*) FROM current_scene_results"), 1);
 }
 
 }  // namespace

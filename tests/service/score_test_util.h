@@ -87,6 +87,17 @@ inline std::string fixture_variant(const std::string& driver_id, const std::stri
   return text;
 }
 
+// A fixture variant whose header names a formation that does not parse: the
+// one kind of trip the batch cannot analyse (a missing line is no failure).
+inline std::string bad_formation_variant(const std::string& driver_id) {
+  std::string text = fixture_variant(driver_id);
+  const std::string drv = ",,司机号,,,,,,,,,,,,,,,," + driver_id + "\n";
+  const auto p = text.find(drv);
+  EXPECT_NE(p, std::string::npos);
+  text.insert(p + drv.size(), ",,编组,,,,,,,,,,,,,,,,NOPE×3\n");
+  return text;
+}
+
 // Ingests the four fixture encodings (4 trips) and `variants` driver variants.
 inline void ingest_fixtures(store::Store& s, int variants = 0) {
   for (const char* f :
