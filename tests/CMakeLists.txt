@@ -48,6 +48,13 @@ add_test(NAME browser_dashboard
 set_tests_properties(browser_dashboard PROPERTIES FIXTURES_REQUIRED e2e_store
                      SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT LTD_DB_COPY=1)
 
+# The trip page of the shared real export, scored without a line profile
+# (tests/browser/real_trip.sh; skipped when the export or the browser is absent).
+add_test(NAME browser_real_trip
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/real_trip.sh $<TARGET_FILE:ltdscore>
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/browser-real-out)
+set_tests_properties(browser_real_trip PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
 if(LTD_FUZZ)
   file(GLOB fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cpp)
   foreach(f IN LISTS fuzzers)

@@ -498,6 +498,23 @@ function pointCell(p) {
   return h('span', { class: 'kp' }, km(p.km_post_m), h('br'), num(p.speed_kmh, 1));
 }
 
+function cyclesTable(cycles) {
+  return table(t('cycles_caption'), [
+    { label: t('col_cycle'), value: (c) => int(c.index), num: true },
+    { label: t('col_B'), value: (c) => pointCell(c.B), num: true },
+    { label: t('col_reduction'), value: (c) => int(c.B && c.B.reduction_kpa), num: true },
+    { label: t('col_C1'), value: (c) => pointCell(c.C1), num: true },
+    { label: t('col_C'), value: (c) => pointCell(c.C), num: true },
+    { label: t('col_C2'), value: (c) => pointCell(c.C2), num: true },
+    { label: t('col_D'), value: (c) => pointCell(c.D), num: true },
+    { label: t('col_N_BC1'), value: (c) => num(c.N_BC1, 2), num: true },
+    { label: t('col_N_C1C2'), value: (c) => num(c.N_C1C2, 2), num: true },
+    { label: t('col_N_C2D'), value: (c) => num(c.N_C2D, 2), num: true },
+    { label: t('col_release_to_next'), value: (c) => int(c.release_to_next_s), num: true },
+    { label: t('col_recharge'), value: (c) => int(c.recharge_needed_s), num: true },
+  ], cycles, { cls: 'cycles', rowClass: (c) => (isNum(c.release_to_next_s) && isNum(c.recharge_needed_s) && c.release_to_next_s < c.recharge_needed_s ? 'warn' : null) });
+}
+
 async function pageTrip(id, mount) {
   const [trip, series, forces] = await Promise.allSettled([
     api(`/trips/${enc(id)}`), api(`/trips/${enc(id)}/series`, { points: 1000 }), api(`/trips/${enc(id)}/forces`)]);
@@ -510,6 +527,9 @@ async function pageTrip(id, mount) {
   const S = series.status === 'fulfilled' ? series.value : null;
   const F = forces.status === 'fulfilled' ? forces.value : null;
 
+  const FZ = an.forces || null;  // {available, reason}; null for an older analysis
+  const noForces = FZ && FZ.available === false;
+  const noForcesNote = (key) => h('p', { class: 'no-forces' }, t(key, { reason: FZ.reason || t('none') }));
   const fact = (k, v) => [h('dt', null, t(k)), h('dd', null, v)];
   const facts = section(t('trip_facts'), h('dl', { class: 'facts' },
     fact('fact_driver', T.driver_id != null ? driverLink(T.driver_id, T.driver_name) : t('none')),
@@ -522,6 +542,8 @@ async function pageTrip(id, mount) {
     fact('fact_duration', isNum(T.start_ms) && isNum(T.end_ms) ? duration((T.end_ms - T.start_ms) / 1000) : t('none')),
     fact('fact_rows', int(T.rows)),
     fact('fact_route', T.route ?? t('none')),
+    an.train ? fact('fact_class', h('span', { title: an.train.basis || '' }, t(`class_${an.train.class}`))) : null,
+    FZ ? fact('fact_forces', noForces ? h('span', { class: 'no-forces' }, FZ.reason) : t('forces_ok')) : null,
     fact('fact_analysis', an.status === 'ok' ? t('status_ok') : (an.status ?? t('none'))),
     fact('fact_run', an.run_id ?? t('none')),
     fact('fact_engine', an.engine_version ?? t('none')),
@@ -536,15 +558,31 @@ async function pageTrip(id, mount) {
     ? [h('h3', null, `${t('chart_speed')} (${t('unit_kmh')})`), chartEls.speed,
       h('h3', null, `${t('chart_pressures')} (${t('unit_kpa')})`), chartEls.pressures,
       h('h3', null, t('chart_eb')), chartEls.eb,
-      h('h3', null, `${t('chart_envelope')} (${t('unit_kn')})`), chartEls.envelope]
+      h('h3', null, `${t('chart_envelope')} (${t('unit_kn')})`),
+      noForces ? noForcesNote('envelope_unavailable') : chartEls.envelope]
     : h('p', null, t('series_none')));
+  if (noForces) delete chartEls.envelope;  // no chart: the note stands where it would be
 
   const forceScenes = (F && F.scenes) || [];
   const forceEls = forceScenes.map((fs) => chartBox(t('chart_forces', { scene: fs.scene_id })));
   const forcesSection = section(t('chart_forces', { scene: '' }).replace(/\s*[—-]\s*$/, ''), forceScenes.length
     ? forceScenes.map((fs, i) => [h('h3', null, t('chart_forces', { scene: fs.scene_id })),
       h('p', { class: 'hint' }, t('chart_forces_sub', { kind: t(`kind_${fs.kind}`), km: km(fs.km_post_m), t: int(fs.t_s) })), forceEls[i]])
-    : h('p', null, t('forces_none')));
+    : (noForces ? noForcesNote('forces_unavailable') : h('p', null, t('forces_none'))));
+
+  const tests = an.standstill_tests || [];
+  const charging = an.charging || [];
+  const testRows = [
+    ...charging.map((c) => ({ t_s: c.t_s, kind: t(c.after_emergency ? 'test_charging_after_emergency' : 'test_charging', { from: int(c.from_kpa), to: int(c.to_kpa) }), reduction: null, held: null, dep: null })),
+    ...tests.map((x) => ({ t_s: x.t_s, kind: t(`test_${x.kind}`), reduction: x.reduction_kpa, held: x.held_s, dep: x.departure_test })),
+  ].sort((a, b) => a.t_s - b.t_s);
+  const testsSection = testRows.length ? section(t('tests_title'), table(t('tests_caption'), [
+    { label: t('col_t_s'), value: (r) => int(r.t_s), num: true },
+    { label: t('col_test_kind'), value: (r) => r.kind },
+    { label: t('col_reduction'), value: (r) => int(r.reduction), num: true },
+    { label: t('col_held'), value: (r) => int(r.held), num: true },
+    { label: t('col_departure_test'), value: (r) => (r.dep == null ? t('none') : r.dep ? t('yes') : t('no')) },
+  ], testRows, { cls: 'tests' })) : null;
 
   const sceneSections = scenes.map((sc) => {
     const cycles = sc.cycles || [];
@@ -567,21 +605,7 @@ async function pageTrip(id, mount) {
         { label: t('col_value'), value: ([, v]) => num(v, 0), num: true },
       ], Object.entries(ind), { rowHeader: true }),
       h('h3', null, t('cycles_title')),
-      cycles.length ? table(t('cycles_caption'), [
-        { label: t('col_cycle'), value: (c) => int(c.index), num: true },
-        { label: t('col_B'), value: (c) => pointCell(c.B), num: true },
-        { label: t('col_reduction'), value: (c) => int(c.B && c.B.reduction_kpa), num: true },
-        { label: t('col_C1'), value: (c) => pointCell(c.C1), num: true },
-        { label: t('col_C'), value: (c) => pointCell(c.C), num: true },
-        { label: t('col_C2'), value: (c) => pointCell(c.C2), num: true },
-        { label: t('col_D'), value: (c) => pointCell(c.D), num: true },
-        { label: t('col_N_BC1'), value: (c) => num(c.N_BC1, 2), num: true },
-        { label: t('col_N_C1C2'), value: (c) => num(c.N_C1C2, 2), num: true },
-        { label: t('col_N_C2D'), value: (c) => num(c.N_C2D, 2), num: true },
-        { label: t('col_release_to_next'), value: (c) => int(c.release_to_next_s), num: true },
-        { label: t('col_recharge'), value: (c) => int(c.recharge_needed_s), num: true },
-      ], cycles, { cls: 'cycles', rowClass: (c) => (isNum(c.release_to_next_s) && isNum(c.recharge_needed_s) && c.release_to_next_s < c.recharge_needed_s ? 'warn' : null) })
-        : h('p', null, t('cycles_none')),
+      cycles.length ? cyclesTable(cycles) : h('p', null, t('cycles_none')),
       h('h3', null, t('recon_title')),
       table(t('recon_caption'), [
         { label: t('col_indicator'), value: (r) => r[0] },
@@ -596,6 +620,9 @@ async function pageTrip(id, mount) {
       ], { rowHeader: true, cls: 'kv' }));
   });
 
+  const tripCycles = trip.value.cycles || [];
+  const tripCyclesSection = tripCycles.length ? section(t('trip_cycles_title'), cyclesTable(tripCycles)) : null;
+
   const viol = trip.value.violations || [];
   const violSection = section(t('violations_title'), viol.length ? table(t('violations_caption'), [
     { label: t('col_rule'), value: (v) => h('span', { title: v.rule_id }, ruleName(v.rule_id)) },
@@ -608,7 +635,7 @@ async function pageTrip(id, mount) {
 
   const ok = mount(
     h('h1', null, t('trip_title', { id: T.trip_id ?? id, train: T.train_number ?? t('none') })),
-    facts, chartsSection, forcesSection, sceneSections, violSection);
+    facts, chartsSection, forcesSection, tripCyclesSection, testsSection, sceneSections, violSection);
   if (!ok) return;
 
   if (hasSeries) tripCharts(S, scenes, chartEls);
@@ -686,7 +713,7 @@ function tripCharts(S, scenes, els) {
       line(t('s_handle'), S.handle_level, COLORS[4], { step: 'end', yAxisIndex: 1, lineStyle: { width: 1, type: 'dotted' } }),
     ],
   }, 'trip');
-  makeChart(els.envelope, 'envelope', {
+  if (els.envelope) makeChart(els.envelope, 'envelope', {
     ...common,
     dataZoom: [...zoom, { type: 'slider', xAxisIndex: 0, height: 18, bottom: 4, filterMode: 'none', labelFormatter: kmFmt }],
     grid: { left: 64, right: 56, top: 60, bottom: 64 },

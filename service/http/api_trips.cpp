@@ -114,15 +114,26 @@ json trip_detail(store::Connection& db, std::int64_t id) {
 
   auto a = db.prepare(
       "SELECT ca.run_id, ca.status, ca.error, r.engine_version, ca.consist_source, "
-      "ca.consist_note, ca.line_name FROM current_trip_analyses ca JOIN analysis_runs r ON r.id = "
-      "ca.run_id WHERE ca.trip_id = ?1");
+      "ca.consist_note, ca.line_name, json_extract(ca.analysis, '$.train'), "
+      "json_extract(ca.analysis, '$.forces'), json_extract(ca.analysis, '$.timeline.standstill_tests'), "
+      "json_extract(ca.analysis, '$.timeline.charging') FROM current_trip_analyses ca JOIN "
+      "analysis_runs r ON r.id = ca.run_id WHERE ca.trip_id = ?1");
   a.bind(1, id);
-  out["analysis"] = a.step() ? json{{"run_id", a.int64(0)},          {"status", a.text(1)},
-                                    {"error", column_json(a, 2)},    {"engine_version", a.text(3)},
-                                    {"consist_source", column_json(a, 4)},
-                                    {"consist_note", column_json(a, 5)},
-                                    {"line", column_json(a, 6)}}
-                             : json{{"status", "unscored"}};
+  // Parts of the stored analysis JSON (null when absent, e.g. a failed trip).
+  auto stored_json = [&](int col) {
+    return a.is_null(col) ? json(nullptr) : json::parse(a.text(col), nullptr, false);
+  };
+  if (a.step()) {
+    out["analysis"] = {{"run_id", a.int64(0)},          {"status", a.text(1)},
+                       {"error", column_json(a, 2)},    {"engine_version", a.text(3)},
+                       {"consist_source", column_json(a, 4)},
+                       {"consist_note", column_json(a, 5)},
+                       {"line", column_json(a, 6)},     {"train", stored_json(7)},
+                       {"forces", stored_json(8)},      {"standstill_tests", stored_json(9)},
+                       {"charging", stored_json(10)}};
+  } else {
+    out["analysis"] = {{"status", "unscored"}};
+  }
 
   // Scenes with indicators, reconstruction and scores.
   std::map<std::string, json> scenes;
@@ -181,8 +192,15 @@ json trip_detail(store::Connection& db, std::int64_t id) {
     c["recharge_ok"] = column_json(k, 13);
     c["emergency"] = column_json(k, 14);
   }
-  for (auto& [key, c] : cycles)
-    if (scenes.count(key.first)) scenes[key.first]["cycles"].push_back(c);
+  // scene_id "" holds the cycles of a trip analysed without a line profile.
+  json trip_cycles = json::array();
+  for (auto& [key, c] : cycles) {
+    if (key.first.empty())
+      trip_cycles.push_back(c);
+    else if (scenes.count(key.first))
+      scenes[key.first]["cycles"].push_back(c);
+  }
+  out["cycles"] = trip_cycles;
   auto sc = db.prepare(
       "SELECT scene_id, profile, total, part_f, part_e, part_t, part_m, cohort_size FROM "
       "current_scores WHERE trip_id = ?1");

@@ -4,7 +4,10 @@
 // Env: LTD_BASE_URL (required), LTD_OUT_DIR (screenshots; default ./browser-out),
 //      LTD_FIXTURES=1 (open the pages with ?fixtures=1: data from web_static/dev/fixtures),
 //      LTD_CHROMIUM (default /usr/bin/chromium), LTD_DRIVER_ID / LTD_TRIP_ID (else the
-//      first ones linked from the overview), LTD_TIMEOUT_MS (per wait, default 30000).
+//      first ones linked from the overview), LTD_TIMEOUT_MS (per wait, default 30000),
+//      LTD_ONLY_TRIP=1 (open only the trip page LTD_TRIP_ID, desktop and phone),
+//      LTD_EXPECT_NO_LINE=1 (the trip has no line profile: timeline charts, no
+//      envelope or force charts, "no line profile" shown where they would be).
 // Opens the overview, a driver page and a trip page (and the scene page linked
 // from the overview), waits for the charts, checks in the DOM that every chart
 // has series with data points and a non-empty canvas, takes a screenshot of
@@ -39,6 +42,12 @@ const OUT = resolve(process.argv[2] || process.env.LTD_OUT_DIR || 'browser-out')
 const FIXTURES = process.env.LTD_FIXTURES === '1';
 const EXE = process.env.LTD_CHROMIUM || '/usr/bin/chromium';
 const TIMEOUT = Number(process.env.LTD_TIMEOUT_MS || 30000);
+const ONLY_TRIP = process.env.LTD_ONLY_TRIP === '1';
+const NO_LINE = process.env.LTD_EXPECT_NO_LINE === '1';
+if (ONLY_TRIP && !process.env.LTD_TRIP_ID) {
+  console.error('dashboard_test: LTD_ONLY_TRIP=1 needs LTD_TRIP_ID');
+  process.exit(2);
+}
 mkdirSync(OUT, { recursive: true });
 
 const pageUrl = (hash) => {
@@ -203,11 +212,13 @@ try {
   const page = await ctx.newPage();
   watch(page, 'desktop');
 
+  let ov = { trips: [], scenes: [] };
+  if (!ONLY_TRIP) {
   // ---- overview
   console.log(`overview ${pageUrl('#/')}`);
   await openAndWait(page, '#/', 'overview');
   checkCharts('overview', await chartReport(page), ['distribution']);
-  const ov = await page.evaluate(() => ({
+  ov = await page.evaluate(() => ({
     drivers: [...document.querySelectorAll('a[href^="#/driver/"]')].map((a) => decodeURIComponent(a.getAttribute('href').slice(9))),
     trips: [...document.querySelectorAll('a[href^="#/trip/"]')].map((a) => decodeURIComponent(a.getAttribute('href').slice(7))),
     scenes: [...document.querySelectorAll('a[href^="#/scene/"]')].map((a) => decodeURIComponent(a.getAttribute('href').slice(8))),
@@ -284,15 +295,25 @@ try {
   check(pdf.length > 30000 && pages >= 2, `driver: PDF ${Math.round(pdf.length / 1024)} KiB, ${pages} A4 pages`);
   await page.evaluate(() => window.dispatchEvent(new Event('afterprint')));
   await page.emulateMedia({ media: 'screen' });
+  }
 
   // ---- trip
   const tripId = process.env.LTD_TRIP_ID || ov.trips[0];
   console.log(`trip ${tripId}`);
   await openAndWait(page, `#/trip/${encodeURIComponent(tripId)}`, 'trip');
   const tr = await chartReport(page);
-  checkCharts('trip', tr, ['speed', 'pressures', 'eb', 'envelope', /^forces_/]);
+  checkCharts('trip', tr, NO_LINE ? ['speed', 'pressures', 'eb'] : ['speed', 'pressures', 'eb', 'envelope', /^forces_/]);
   const speed = tr.find((r) => r.name === 'speed');
   check(speed && speed.series.some((s) => s.markPoints > 0), `trip/speed: B/C/D markers (${speed && speed.series.map((s) => s.markPoints).join('/')})`);
+  if (NO_LINE) {
+    const nl = await page.evaluate(() => ({
+      notes: [...document.querySelectorAll('.no-forces')].map((e) => e.textContent),
+      charts: Object.keys(window.__ltdCharts || {}),
+    }));
+    check(nl.notes.filter((x) => /no line profile/.test(x)).length >= 3,
+      `trip: "no line profile" shown in the facts, the envelope and the forces sections (${JSON.stringify(nl.notes)})`);
+    check(!nl.charts.some((n) => n === 'envelope' || /^forces_/.test(n)), `trip: no force charts without a line profile (${nl.charts.join(', ')})`);
+  }
   const tv = await page.evaluate(() => ({
     cycles: document.querySelectorAll('table.cycles tbody tr').length,
     facts: document.querySelectorAll('dl.facts dt').length,
@@ -314,7 +335,9 @@ try {
   const phone = await ctx.newPage();
   watch(phone, 'phone');
   await phone.setViewportSize({ width: 375, height: 800 });
-  for (const [hash, name] of [['#/', 'overview'], [`#/trip/${encodeURIComponent(tripId)}`, 'trip']]) {
+  const phonePages = [[`#/trip/${encodeURIComponent(tripId)}`, 'trip']];
+  if (!ONLY_TRIP) phonePages.unshift(['#/', 'overview']);
+  for (const [hash, name] of phonePages) {
     await openAndWait(phone, hash, name);
     const m = await phone.evaluate(() => ({ sw: document.documentElement.scrollWidth, cw: document.documentElement.clientWidth,
       charts: Object.values(window.__ltdCharts).map((c) => c.getDom().getBoundingClientRect().width) }));
