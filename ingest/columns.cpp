@@ -85,6 +85,7 @@ constexpr std::array kColumnAliases = {
 struct HeaderAlias {
   std::string_view name;
   HeaderKey key;
+  std::string_view canon = {};  // canonical alias when the key is a group (kInfo, ...)
 };
 
 constexpr std::array kHeaderAliases = {
@@ -151,6 +152,31 @@ constexpr std::array kHeaderAliases = {
     HeaderAlias{"pipe_standard_kpa", HeaderKey::kPipeStandard},
     HeaderAlias{"formation", HeaderKey::kFormation},
     HeaderAlias{"编组", HeaderKey::kFormation},
+    HeaderAlias{"loco_type_change", HeaderKey::kLocoTypeChange},
+    HeaderAlias{"机车型号修改", HeaderKey::kLocoTypeChange},
+    // Vendor header keys seen in real exports (lkj-records.md), kept as facts only.
+    HeaderAlias{"原轴轮径", HeaderKey::kInfo, "wheel_diameter"},
+    HeaderAlias{"wheel_diameter", HeaderKey::kInfo, "wheel_diameter"},
+    HeaderAlias{"备用轮径", HeaderKey::kInfo, "spare_wheel_diameter"},
+    HeaderAlias{"spare_wheel_diameter", HeaderKey::kInfo, "spare_wheel_diameter"},
+    HeaderAlias{"ic卡转储时间", HeaderKey::kInfo, "ic_card_dump_time"},
+    HeaderAlias{"ic_card_dump_time", HeaderKey::kInfo, "ic_card_dump_time"},
+    HeaderAlias{"操作端", HeaderKey::kOpeningInfo, "cab_end"},
+    HeaderAlias{"cab_end", HeaderKey::kOpeningInfo, "cab_end"},
+    HeaderAlias{"速度通道1", HeaderKey::kOpeningInfo, "speed_channel_1"},
+    HeaderAlias{"speed_channel_1", HeaderKey::kOpeningInfo, "speed_channel_1"},
+    HeaderAlias{"站号", HeaderKey::kOpeningInfo, "station_no"},
+    HeaderAlias{"station_no", HeaderKey::kOpeningInfo, "station_no"},
+    HeaderAlias{"工务线路信息", HeaderKey::kOpeningInfo, "line_info"},
+    HeaderAlias{"line_info", HeaderKey::kOpeningInfo, "line_info"},
+    HeaderAlias{"线路上下行", HeaderKey::kOpeningInfo, "line_up_down"},
+    HeaderAlias{"line_up_down", HeaderKey::kOpeningInfo, "line_up_down"},
+    HeaderAlias{"线路主三线", HeaderKey::kOpeningInfo, "line_main_third"},
+    HeaderAlias{"line_main_third", HeaderKey::kOpeningInfo, "line_main_third"},
+    HeaderAlias{"线路正反向", HeaderKey::kOpeningInfo, "line_sense"},
+    HeaderAlias{"line_sense", HeaderKey::kOpeningInfo, "line_sense"},
+    HeaderAlias{"重复公里标序号", HeaderKey::kOpeningInfo, "repeat_km_seq"},
+    HeaderAlias{"repeat_km_seq", HeaderKey::kOpeningInfo, "repeat_km_seq"},
 };
 
 constexpr std::string_view kIdeoSpace = "\xE3\x80\x80";  // U+3000
@@ -223,12 +249,33 @@ std::string_view column_alias(Column c) {
   return "";
 }
 
-HeaderKey header_key_for(std::string_view key) {
+namespace {
+
+const HeaderAlias* header_alias_for(std::string_view key) {
   const std::string k = normalize_name(key);
   for (const auto& a : kHeaderAliases) {
-    if (a.name == k) return a.key;
+    if (a.name == k) return &a;
   }
-  return HeaderKey::kUnknown;
+  return nullptr;
+}
+
+}  // namespace
+
+HeaderKey header_key_for(std::string_view key) {
+  const HeaderAlias* a = header_alias_for(key);
+  return a ? a->key : HeaderKey::kUnknown;
+}
+
+bool header_only_key(HeaderKey k) {
+  switch (k) {
+    case HeaderKey::kUnknown:
+    case HeaderKey::kPipeStandard:
+    case HeaderKey::kStation:
+    case HeaderKey::kOpeningInfo:
+      return false;
+    default:
+      return true;
+  }
 }
 
 std::string_view header_key_alias(HeaderKey k) {
@@ -240,9 +287,10 @@ std::string_view header_key_alias(HeaderKey k) {
 }
 
 std::string canonical_fact_key(std::string_view key) {
-  const HeaderKey k = header_key_for(key);
-  if (k == HeaderKey::kUnknown) return std::string(trim_all(key));
-  return std::string(header_key_alias(k));
+  const HeaderAlias* a = header_alias_for(key);
+  if (a == nullptr) return std::string(trim_all(key));
+  if (!a->canon.empty()) return std::string(a->canon);
+  return std::string(header_key_alias(a->key));
 }
 
 }  // namespace ltd::ingest

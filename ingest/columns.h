@@ -63,7 +63,16 @@ enum class HeaderKey {
   kStartDate,
   kPipeStandard,
   kFormation,
+  kLocoTypeChange,  // 机车型号修改: the type as corrected on board (wins over 机车型号)
+  kInfo,            // a vendor header key kept in facts only, wherever it stands
+  kOpeningInfo,     // a vendor key kept in facts only in the opening rows (else an event)
 };
+
+// True for keys that are only ever trip-header facts (总重, 车次, 机车号, ...): a row
+// with such an event is a fact wherever it stands. The others (检测列车管定压, 定压,
+// 车站号, 站号, 操作端, line facts ...) are facts only in the opening rows, before the
+// train first moves, and ordinary events after.
+bool header_only_key(HeaderKey k);
 
 // Lookup key of a name: trimmed (ASCII and U+3000 spaces), a trailing "(...)" or
 // "（...）" removed and returned lowercased in *unit (may be null), ASCII lowercased.

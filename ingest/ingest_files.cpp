@@ -343,6 +343,8 @@ class StoreSink final : public RowSink {
       throw ParseError(name_, 1, 1, "", std::string("store refused file facts: ") + e.what());
     }
     file_id_ = db_.last_insert_rowid();
+    warnings_ = f.warnings;
+    warning_count_ = f.warning_count;
     const TripHeader& h = f.header;
     try {
       store::Statement st = db_.prepare(kInsertTrip);
@@ -380,6 +382,8 @@ class StoreSink final : public RowSink {
     r.file_id = file_id_;
     r.trip_id = trip_id_;
     r.rows = rows_;
+    r.warnings = warnings_;
+    r.warning_count = warning_count_;
     return r;
   }
   double insert_s() const { return insert_s_; }
@@ -503,6 +507,8 @@ class StoreSink final : public RowSink {
   std::string km_unit_;  // "m" | "km" in use; "" until decided or guessed
   bool guessed_ = false;
   std::int64_t file_id_ = 0, trip_id_ = 0, rows_ = 0;
+  std::vector<ParseWarning> warnings_;
+  std::int64_t warning_count_ = 0;
   std::int64_t start_ms_ = std::numeric_limits<std::int64_t>::max();
   std::int64_t end_ms_ = std::numeric_limits<std::int64_t>::min();
   bool have_prev_ = false;

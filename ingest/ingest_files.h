@@ -34,6 +34,10 @@ struct IngestResult {
   std::optional<std::int64_t> trip_id;
   std::int64_t rows = 0;  // records stored for this file (also for a duplicate)
   std::string error;      // rejected: "file:line:column: reason"
+  // Ingested: what was accepted but not understood (first kMaxWarnings of
+  // warning_count), e.g. an unknown handle word: line, column, field, message.
+  std::vector<ParseWarning> warnings;
+  std::int64_t warning_count = 0;
 };
 
 // Timings of the last ingest_bytes call on this thread, in seconds (bench).

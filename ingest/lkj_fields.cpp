@@ -189,7 +189,9 @@ bool parse_handle_state(std::string_view s, HandleState* out) {
     std::string_view text;
     int what;  // 0 filler, 1 零, 2 非, 3 前, 4 后, 5 牵, 6 制
   };
-  static constexpr std::array<Token, 13> kTokens = {{{"零", 1},
+  // 中 is the centre of 前后 / 牵制 (no direction; neither traction nor braking).
+  static constexpr std::array<Token, 14> kTokens = {{{"零", 1},
+                                                     {"中", 0},
                                                      {"非", 2},
                                                      {"前", 3},
                                                      {"后", 4},

@@ -37,7 +37,7 @@ bool parse_time_cell(std::string_view s, TimeCell* out);
 
 // 工况 text ("零前", "非前牵", "非后制", "前", "牵引", ...) or the split columns joined.
 // Letters: 零 / 非 (neutral / not; 非 wins), 前 / 后 (direction), 牵 / 制 (mode);
-// fillers 位 引 动 向 and ' ', '-', '/' are ignored. False on any other character.
+// 中 (centre of 前后 / 牵制) and fillers 位 引 动 向 ' ' '-' '/' are ignored. False on any other character.
 struct HandleState {
   std::optional<bool> neutral;
   int direction = 0;  // +1 前, -1 后, 0 not given

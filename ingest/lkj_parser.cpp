@@ -9,6 +9,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "ingest/columns.h"
@@ -17,6 +18,7 @@
 #include "ingest/events.h"
 #include "ingest/lkj_fields.h"
 #include "ingest/lkj_record.h"
+#include "ingest/loco_types.h"
 
 namespace ltd::ingest {
 namespace {
@@ -27,6 +29,67 @@ constexpr std::int64_t kHalfDayMs = kMsPerDay / 2;
 constexpr double kMaxSpeedKmh = 400.0;
 constexpr double kMinPressureKpa = -50.0;
 constexpr double kMaxPressureKpa = 1200.0;
+// A standard brake-pipe pressure the store accepts (trips.pipe_standard_kpa CHECK).
+constexpr double kMinStandardKpa = 300.0;
+constexpr double kMaxStandardKpa = 1000.0;
+
+// What an event cell means, looked up once per distinct text (a file has a few dozen).
+struct EventInfo {
+  HeaderKey key = HeaderKey::kUnknown;  // a header key ("总重") or kUnknown
+  std::optional<int> code;              // the code it spells, or the known name's code
+  bool known = false;                   // a code, or a name of the known vocabulary
+};
+
+struct TextHash {
+  using is_transparent = void;
+  std::size_t operator()(std::string_view s) const { return std::hash<std::string_view>{}(s); }
+};
+template <class V>
+using TextMap = std::unordered_map<std::string, V, TextHash, std::equal_to<>>;
+
+// Header numbers are written by tools in binary floating point (计长
+// "62.400000000000006"): kept to the micro-unit, i.e. the value meant.
+double header_round(double x) { return std::round(x * 1e6) / 1e6; }
+
+// A date anywhere in free text (文件头 "LKJ-2000 2023-06-04 17:29"), as days since 1970.
+std::optional<std::int64_t> date_in_text(std::string_view v) {
+  for (std::size_t i = 0; i + 8 <= v.size(); ++i) {
+    if (v[i] < '0' || v[i] > '9' || (i > 0 && v[i - 1] >= '0' && v[i - 1] <= '9')) continue;
+    std::size_t e = i;
+    while (e < v.size()) {
+      const std::string_view rest = v.substr(e);
+      if ((v[e] >= '0' && v[e] <= '9') || v[e] == '-' || v[e] == '/') {
+        ++e;
+      } else if (rest.starts_with("年") || rest.starts_with("月") || rest.starts_with("日")) {
+        e += 3;
+      } else {
+        break;
+      }
+    }
+    int y, m, d;
+    if (parse_date(v.substr(i, e - i), &y, &m, &d)) {
+      return days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
+    }
+  }
+  return std::nullopt;
+}
+
+std::string date_text(std::int64_t day) {
+  // civil_from_days (H. Hinnant), inverse of days_from_civil.
+  const std::int64_t z = day + 719468;
+  const std::int64_t era = (z >= 0 ? z : z - 146096) / 146097;
+  const auto doe = static_cast<unsigned>(z - era * 146097);
+  const unsigned yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
+  const unsigned doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+  const unsigned mp = (5 * doy + 2) / 153;
+  const unsigned d = doy - (153 * mp + 2) / 5 + 1;
+  const unsigned m = mp < 10 ? mp + 3 : mp - 9;
+  const std::int64_t y = static_cast<std::int64_t>(yoe) + era * 400 + (m <= 2);
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02d", static_cast<int>(y), static_cast<int>(m),
+                static_cast<int>(d));
+  return buf;
+}
 
 // A header fact with where it was found (for error messages).
 struct Fact {
@@ -129,11 +192,23 @@ class Parser {
     throw ParseError(file_, line, static_cast<std::int64_t>(col) + 1,
                      col < out_.columns.size() ? out_.columns[col] : "", reason);
   }
+  // A warning at a table cell (0-based col) or, with col npos, at a whole line.
+  void warn(std::int64_t line, std::size_t col, std::string message) {
+    warn_at(line, col == std::string_view::npos ? 0 : static_cast<std::int64_t>(col) + 1,
+            col < out_.columns.size() ? out_.columns[col] : "", std::move(message));
+  }
+  void warn_at(std::int64_t line, std::int64_t column, std::string field, std::string message) {
+    ++out_.warning_count;
+    if (out_.warnings.size() < kMaxWarnings)
+      out_.warnings.push_back({line, column, std::move(field), std::move(message)});
+  }
   std::size_t read_preamble(std::string_view text, std::int64_t* line);
   void map_columns(std::int64_t header_line);
+  const EventInfo& event_info(std::string_view text);
+  bool known_word(TextMap<bool>& cache, std::string_view text, bool (*known)(std::string_view));
+  void start_time_base();
   void apply_facts();
   void apply_fact(const Fact& f, HeaderKey key);
-  void begin_records();
   void parse_row(const std::vector<std::string_view>& fields, std::int64_t line, bool stable);
   double number(std::string_view v, std::int64_t line, std::size_t col, bool* has);
   std::string fixed_km_unit() const;
@@ -149,13 +224,22 @@ class Parser {
 
   // Column plan.
   std::vector<Column> kinds_;
-  std::size_t event_col_ = 0, other_col_ = std::string_view::npos, km_col_ = std::string_view::npos;
+  std::size_t event_col_ = 0, time_col_ = 0, other_col_ = std::string_view::npos, km_col_ = std::string_view::npos;
   std::string km_header_unit_;
   bool split_handle_ = false;
 
-  // Time state.
-  std::int64_t base_day_ = 0, prev_tod_ = 0, prev_ms_ = 0;
-  bool have_prev_ = false;
+  // Time state. The base date of HH:MM:SS cells is fixed at the first record, from
+  // the header facts before it (base_source_ says which, "" = 1970-01-01).
+  std::int64_t base_day_ = 0, prev_tod_ = 0, prev_ms_ = 0, start_base_day_ = 0;
+  std::string base_source_;
+  bool have_prev_ = false, time_only_rows_ = false;
+  std::optional<std::int64_t> first_full_day_;  // date of the first full datetime cell
+
+  // Opening rows: header facts are taken among the records until the train first moves.
+  bool moved_ = false;
+  std::string first_route_id_;  // the rows' 交路id, the route when the header has none
+  TextMap<EventInfo> events_;
+  TextMap<bool> cab_signals_, signal_types_;
 
   // Km-post unit evidence.
   bool km_any_decimal_ = false;
@@ -235,6 +319,7 @@ void Parser::map_columns(std::int64_t header_line) {
     }
   }
   event_col_ = first[static_cast<std::size_t>(Column::kEvent)];
+  time_col_ = first[static_cast<std::size_t>(Column::kTime)];
   other_col_ = first[static_cast<std::size_t>(Column::kOther)];
   km_col_ = first[static_cast<std::size_t>(Column::kKmPost)];
   if (has(Column::kHandleState)) {
@@ -256,18 +341,21 @@ void Parser::apply_fact(const Fact& f, HeaderKey key) {
   auto text = [&](std::optional<std::string>& dst) {
     if (!dst) dst = std::string(v);
   };
+  // A header value that is not what its key expects: kept in facts, field left unset.
   auto bad = [&](const std::string& why) {
-    throw ParseError(file_, f.line, f.column, f.key, why + ": '" + std::string(v) + "'");
+    warn_at(f.line, f.column, f.key, why + ": '" + std::string(v) + "' (kept in the facts only)");
   };
-  auto num = [&](std::optional<double>& dst) {
+  // Numbers: positive unless `zero_ok` (the store's CHECKs), rounded to the micro-unit.
+  auto num = [&](std::optional<double>& dst, bool zero_ok = true) {
     double x = 0;
-    if (parse_number(v, &x) != NumStatus::kOk) bad("not a number");
-    if (!dst) dst = x;
+    if (parse_number(v, &x) != NumStatus::kOk) return bad("not a number");
+    if (x < 0 || (!zero_ok && x == 0)) return bad(zero_ok ? "negative" : "not positive");
+    if (!dst) dst = header_round(x);
   };
   auto count = [&](std::optional<int>& dst) {
     std::int64_t x = 0;
     if (parse_integer(v, &x) != NumStatus::kOk || x < 0 || x > 100000) {
-      bad("not a non-negative integer");
+      return bad("not a non-negative integer");
     }
     if (!dst) dst = static_cast<int>(x);
   };
@@ -276,6 +364,8 @@ void Parser::apply_fact(const Fact& f, HeaderKey key) {
     case HeaderKey::kFileHeader:
     case HeaderKey::kVendor:
     case HeaderKey::kStation:
+    case HeaderKey::kInfo:
+    case HeaderKey::kOpeningInfo:
       break;
     case HeaderKey::kServiceRole:
     case HeaderKey::kServiceKind:
@@ -321,7 +411,7 @@ void Parser::apply_fact(const Fact& f, HeaderKey key) {
           if (ch == "补") set(h.loco_role, "assist");
         }
       }
-      if (!recognised) bad("unrecognised 客货/本补 value");
+      if (!recognised) return bad("unrecognised 客货/本补 value");
       break;
     }
     case HeaderKey::kTrain:
@@ -341,7 +431,7 @@ void Parser::apply_fact(const Fact& f, HeaderKey key) {
       text(h.co_driver_id);
       break;
     case HeaderKey::kGross:
-      num(h.gross_t);
+      num(h.gross_t, /*zero_ok=*/false);
       break;
     case HeaderKey::kCars:
       count(h.cars);
@@ -361,12 +451,26 @@ void Parser::apply_fact(const Fact& f, HeaderKey key) {
     case HeaderKey::kEmptyCars:
       count(h.empty_cars);
       break;
-    case HeaderKey::kLocoNumber:
-      text(h.loco_number);
+    case HeaderKey::kLocoNumber: {
+      // "92,单节": the number, then sub-facts (units) kept in the facts.
+      const std::string norm = ascii_punctuation(v);
+      const std::string_view number = trim_ws(std::string_view(norm).substr(0, norm.find_first_of(",;")));
+      if (!number.empty() && !h.loco_number) h.loco_number = std::string(number);
       break;
+    }
     case HeaderKey::kLocoType:
-      text(h.loco_type);
+    case HeaderKey::kLocoTypeChange: {
+      // First 机车型号 wins; a 机车型号修改 (correction) wins over it.
+      if (key == HeaderKey::kLocoType && h.loco_type) break;
+      const std::optional<std::string> code = canonical_loco_type(v);
+      if (!code) {
+        warn_at(f.line, f.column, f.key,
+                "locomotive type '" + std::string(v) +
+                    "' not in data/lkj/loco_aliases.json (kept as written)");
+      }
+      h.loco_type = code ? *code : std::string(v);
       break;
+    }
     case HeaderKey::kDevice:
       text(h.device);
       break;
@@ -384,7 +488,7 @@ void Parser::apply_fact(const Fact& f, HeaderKey key) {
       break;
     case HeaderKey::kStartDate: {
       int y, m, d;
-      if (!parse_date(v, &y, &m, &d)) bad("not a date (YYYY-MM-DD, YYYY/MM/DD or YYYYMMDD)");
+      if (!parse_date(v, &y, &m, &d)) return bad("not a date (YYYY-MM-DD, YYYY/MM/DD or YYYYMMDD)");
       if (!h.start_date) {
         char buf[16];
         std::snprintf(buf, sizeof buf, "%04d-%02d-%02d", y, m, d);
@@ -393,10 +497,12 @@ void Parser::apply_fact(const Fact& f, HeaderKey key) {
       break;
     }
     case HeaderKey::kPipeStandard: {
-      num(h.pipe_standard_kpa);
-      if (*h.pipe_standard_kpa < kMinPressureKpa || *h.pipe_standard_kpa > kMaxPressureKpa) {
-        bad("standard pressure out of range -50..1200 kPa");
+      double x = 0;
+      if (parse_number(v, &x) != NumStatus::kOk) return bad("not a number");
+      if (x < kMinStandardKpa || x > kMaxStandardKpa) {
+        return bad("standard pressure out of range 300..1000 kPa");
       }
+      if (!h.pipe_standard_kpa) h.pipe_standard_kpa = x;
       break;
     }
   }
@@ -417,15 +523,82 @@ void Parser::apply_facts() {
   const FileNameFacts fn = parse_file_name(options_.file_name);
   if (!h.train_number && fn.train) h.train_number = fn.train;
   if (!h.driver_id && fn.driver) h.driver_id = fn.driver;
-  // Time base: 开车日期, else the file name's MMDD in 1970, else 1970-01-01.
-  if (h.start_date) {
+  // The trip's date: 开车日期, else a date in 文件头, else the first full datetime cell.
+  if (!h.start_date) {
+    for (const Fact& f : facts_) {
+      if (header_key_for(f.key) != HeaderKey::kFileHeader) continue;
+      if (const auto day = date_in_text(f.value)) {
+        h.start_date = date_text(*day);
+        break;
+      }
+    }
+  }
+  if (!h.start_date && first_full_day_) h.start_date = date_text(*first_full_day_);
+  // The route: 监控交路号 / 数据交路号, else the rows' 交路id.
+  if (!h.route && !first_route_id_.empty()) h.route = first_route_id_;
+  if (time_only_rows_ && h.start_date) {
     int y, m, d;
     parse_date(*h.start_date, &y, &m, &d);
-    base_day_ = days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
-  } else if (fn.month > 0) {
+    const std::int64_t day = days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
+    if (day != start_base_day_) {
+      warn_at(0, 0, "开车日期",
+              "the trip date " + *h.start_date +
+                  " is given only after the first record: HH:MM:SS times are dated " +
+                  date_text(start_base_day_) +
+                  (base_source_.empty() ? std::string(" (no date before them)")
+                                        : " (from " + base_source_ + ")"));
+    }
+  }
+}
+
+// Base date of HH:MM:SS cells, fixed at the first record from the facts before it:
+// 开车日期, else a date in 文件头, else the file name's MMDD in 1970, else 1970-01-01.
+void Parser::start_time_base() {
+  base_day_ = 0;
+  for (const Fact& f : facts_) {
+    int y, m, d;
+    if (header_key_for(f.key) == HeaderKey::kStartDate && parse_date(trim_ws(f.value), &y, &m, &d)) {
+      base_day_ = days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
+      base_source_ = f.key;
+      start_base_day_ = base_day_;
+      return;
+    }
+  }
+  for (const Fact& f : facts_) {
+    if (header_key_for(f.key) != HeaderKey::kFileHeader) continue;
+    if (const auto day = date_in_text(f.value)) {
+      base_day_ = *day;
+      base_source_ = f.key;
+      start_base_day_ = base_day_;
+      return;
+    }
+  }
+  const FileNameFacts fn = parse_file_name(options_.file_name);
+  if (fn.month > 0) {
     base_day_ =
         days_from_civil(1970, static_cast<unsigned>(fn.month), static_cast<unsigned>(fn.day));
+    base_source_ = "the file name";
   }
+  start_base_day_ = base_day_;
+}
+
+const EventInfo& Parser::event_info(std::string_view text) {
+  auto it = events_.find(text);
+  if (it != events_.end()) return it->second;
+  EventInfo e;
+  e.key = header_key_for(text);
+  // A code as written ("0xEB", "235"), else the vendor code of a known name.
+  e.code = parse_event_code(text);
+  e.known = e.code.has_value() || e.key != HeaderKey::kUnknown || known_event(text);
+  if (!e.code) e.code = known_event_code(text);
+  return events_.emplace(std::string(text), e).first->second;
+}
+
+bool Parser::known_word(TextMap<bool>& cache, std::string_view text,
+                        bool (*known)(std::string_view)) {
+  auto it = cache.find(text);
+  if (it == cache.end()) it = cache.emplace(std::string(text), known(text)).first;
+  return it->second;
 }
 
 double Parser::number(std::string_view v, std::int64_t line, std::size_t col, bool* has) {
@@ -497,23 +670,27 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
             fail(line, i, "time goes backwards by more than a day: '" + std::string(v) + "'");
           }
           base_day_ = *t.day;
-        } else if (have_prev_ && t.ms_of_day < prev_tod_ - kHalfDayMs) {
-          ++base_day_;  // past midnight
+          if (!first_full_day_) first_full_day_ = *t.day;
+        } else {
+          time_only_rows_ = true;
+          if (have_prev_ && t.ms_of_day < prev_tod_ - kHalfDayMs) ++base_day_;  // past midnight
         }
         prev_tod_ = t.ms_of_day;
         prev_ms_ = r.time_ms = base_day_ * kMsPerDay + t.ms_of_day;
         have_prev_ = have_time = true;
         break;
       }
-      case Column::kEvent:
+      case Column::kEvent: {
         if (v.empty()) fail(line, i, "missing event name");
         r.event_name = v;
-        // A code as written ("0xEB", "235"), else the vendor code of a known name.
-        r.event_code = parse_event_code(v);
-        if (!r.event_code) r.event_code = known_event_code(v);
+        const EventInfo& e = event_info(v);
+        r.event_code = e.code;
+        if (!e.known) warn(line, i, "unknown event name '" + std::string(v) + "' (kept as written)");
         break;
+      }
       case Column::kRouteId:
         opt_text(r.route_id);
+        if (first_route_id_.empty() && !v.empty()) first_route_id_ = std::string(v);
         break;
       case Column::kKmPost:
         if (opt_num(r.km_post)) {
@@ -530,9 +707,13 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
         break;
       case Column::kSignalType:
         opt_text(r.signal_type);
+        if (!v.empty() && !known_word(signal_types_, v, known_signal_type))
+          warn(line, i, "unknown signal type '" + std::string(v) + "' (kept as written)");
         break;
       case Column::kCabSignal:
         opt_text(r.cab_signal);
+        if (!v.empty() && !known_word(cab_signals_, v, known_cab_signal))
+          warn(line, i, "unknown cab signal '" + std::string(v) + "' (kept as written)");
         break;
       case Column::kSpeed:
         speed(r.speed_kmh);
@@ -543,12 +724,14 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
       case Column::kHandleState:
         if (!v.empty()) {
           HandleState hs;
-          if (!parse_handle_state(v, &hs))
-            fail(line, i, "unrecognised 工况: '" + std::string(v) + "'");
           r.handle_state = v;
-          r.neutral = hs.neutral;
-          r.direction = hs.direction;
-          r.mode = hs.mode;
+          if (parse_handle_state(v, &hs)) {
+            r.neutral = hs.neutral;
+            r.direction = hs.direction;
+            r.mode = hs.mode;
+          } else {  // kept as written, read as nothing
+            warn(line, i, "unknown 工况 word '" + std::string(v) + "' (kept as written)");
+          }
         }
         break;
       case Column::kNeutral:
@@ -588,26 +771,30 @@ void Parser::parse_row(const std::vector<std::string_view>& fields, std::int64_t
     std::string& joined = joined_handle_;
     joined.clear();
     joined.append(zero).append(dir).append(tb);
-    // Validate each split column on its own so an error names the right column.
+    // Check each split column on its own so a warning names the right column.
     const std::pair<std::string_view, Column> parts[] = {
         {zero, Column::kNeutral}, {dir, Column::kDirection}, {tb, Column::kTractionBrake}};
+    bool readable = true;
     for (const auto& [text, kind] : parts) {
       HandleState part;
       if (!parse_handle_state(text, &part)) {
         const auto col = static_cast<std::size_t>(std::find(kinds_.begin(), kinds_.end(), kind) -
                                                   kinds_.begin());
-        fail(line, col, "unrecognised 工况 part: '" + std::string(text) + "'");
+        warn(line, col, "unknown 工况 word '" + std::string(text) + "' (kept as written)");
+        readable = false;
       }
     }
     HandleState hs;
-    parse_handle_state(joined, &hs);
-    r.neutral = hs.neutral;
-    r.direction = hs.direction;
-    r.mode = hs.mode;
+    if (readable && parse_handle_state(joined, &hs)) {
+      r.neutral = hs.neutral;
+      r.direction = hs.direction;
+      r.mode = hs.mode;
+    }
     r.handle_state = joined;
     r.stable = false;
   }
   r.extra = extra_;
+  if (r.speed_kmh && *r.speed_kmh > 0) moved_ = true;
   sink_.row(r);
 }
 
@@ -672,7 +859,7 @@ ParsedFile Parser::run() {
 
   extra_.reserve(out_.columns.size());
   const std::size_t ncols = out_.columns.size();
-  bool in_header_rows = true;
+  bool began = false;
   std::int64_t row_line = 0;
   bool stable = false;
   while (reader.next(&fields, &row_line, &stable)) {
@@ -686,26 +873,40 @@ ParsedFile Parser::run() {
                        "wrong number of fields: expected " + std::to_string(ncols) + ", found " +
                            std::to_string(fields.size()));
     }
-    if (in_header_rows) {
-      const std::string_view ev = fields[event_col_];
-      if (header_key_for(ev) != HeaderKey::kUnknown) {
+    // A header fact row: a header key in the event cell, the value in 其他.
+    //  * header-only keys (总重, 车次, ...): a fact wherever it stands, never a record;
+    //  * keys that are also events (检测列车管定压, 站号, ...): a fact before the first
+    //    record (or without a time), a fact and a record until the train first moves,
+    //    a record only after.
+    const std::string_view ev = fields[event_col_];
+    const HeaderKey key = ev.empty() ? HeaderKey::kUnknown : event_info(ev).key;
+    if (key != HeaderKey::kUnknown) {
+      const bool fact_only = header_only_key(key) || !began || fields[time_col_].empty();
+      if (fact_only || !moved_) {
         const std::size_t vcol = other_col_ != std::string_view::npos ? other_col_ : event_col_;
-        facts_.push_back(
-            {std::string(ev),
-             other_col_ != std::string_view::npos ? std::string(fields[other_col_]) : std::string(),
-             row_line, static_cast<std::int64_t>(vcol) + 1});
-        continue;
+        facts_.push_back({std::string(ev),
+                          other_col_ != std::string_view::npos ? std::string(fields[other_col_])
+                                                               : std::string(),
+                          row_line, static_cast<std::int64_t>(vcol) + 1});
       }
-      in_header_rows = false;
-      apply_facts();
+      if (fact_only) continue;
+    }
+    if (!began) {
+      began = true;
+      start_time_base();
       begin_rows();
     }
     parse_row(fields, row_line, stable);
   }
-  if (in_header_rows) {
-    apply_facts();
+  if (!began) {
+    start_time_base();
     begin_rows();
   }
+  apply_facts();
+  std::stable_sort(out_.warnings.begin(), out_.warnings.end(),
+                   [](const ParseWarning& a, const ParseWarning& b) {
+                     return a.line != b.line ? a.line < b.line : a.column < b.column;
+                   });
   decide_km_unit();
   sink_.end(out_);
   return std::move(out_);

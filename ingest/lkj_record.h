@@ -68,6 +68,18 @@ struct RecordRow {
   std::vector<std::pair<std::string, std::string>> extra;
 };
 
+// Something the parser accepted but could not interpret: an unknown word in a text
+// column (handle, event, signal), a header value that is not what its key expects, a
+// locomotive type not in the alias table. The file is stored; the ingest report shows
+// these. `column` is 1-based (0 = not a table cell), `field` the column or key name.
+struct ParseWarning {
+  std::int64_t line = 0, column = 0;
+  std::string field, message;
+};
+
+// Detailed warnings kept per file (ParsedFile::warning_count counts them all).
+inline constexpr std::size_t kMaxWarnings = 100;
+
 struct ParsedFile {
   std::string encoding;      // "utf-8" | "utf-8-bom" | "gb18030"
   char separator = ',';      // ',' or '\t'
@@ -75,6 +87,8 @@ struct ParsedFile {
   std::vector<std::string> columns;  // header names as found (UTF-8)
   TripHeader header;
   std::vector<RecordRow> rows;
+  std::vector<ParseWarning> warnings;  // the first kMaxWarnings, in line order
+  std::int64_t warning_count = 0;      // all of them
 };
 
 struct ParseOptions {
@@ -126,11 +140,12 @@ class RowSink {
  public:
   virtual ~RowSink() = default;
   // Once, before the first row (or before end() for a file without rows): columns,
-  // encoding, separator and header are final; `meta.km_unit` is "m" or "km" when fixed
-  // by the option or the column name, "" when it will be decided from the values (§7).
+  // encoding and separator are final; `meta.km_unit` is "m" or "km" when fixed by the
+  // option or the column name, "" when it will be decided from the values (§7). The
+  // header is NOT final yet (header facts may follow records): read it in end().
   virtual void begin(const ParsedFile& meta) = 0;
   virtual void row(const RowView& r) = 0;
-  // After the last row, with `meta.km_unit` decided. Views of stable rows are valid
+  // After the last row, with `meta.km_unit`, the header and the warnings final. Views of stable rows are valid
   // until this returns. Not called when the parse throws.
   virtual void end(const ParsedFile& meta) = 0;
 };

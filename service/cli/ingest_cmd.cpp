@@ -28,7 +28,7 @@ int run(const Opts& o) {
   io.encoding = o.encoding;
   io.km_unit = o.km_unit;
   nlohmann::json out_files = nlohmann::json::array();
-  std::int64_t n_ing = 0, n_dup = 0, n_rej = 0, rows = 0;
+  std::int64_t n_ing = 0, n_dup = 0, n_rej = 0, rows = 0, warnings = 0;
   const bool progress = files.size() > 1 && !o.quiet;
   for (std::size_t i = 0; i < files.size(); ++i) {
     IngestResult r = ingest_file(store, files[i], io);
@@ -45,6 +45,14 @@ int run(const Opts& o) {
         break;
     }
     if (r.status == IngestStatus::kRejected) std::cerr << r.error << "\n";
+    // Accepted but not understood (unknown words kept as written): file:line:column.
+    for (const ParseWarning& w : r.warnings)
+      std::cerr << "warning: " << r.path << ":" << w.line << ":" << w.column << ": "
+                << (w.field.empty() ? std::string() : w.field + ": ") << w.message << "\n";
+    if (r.warning_count > static_cast<std::int64_t>(r.warnings.size()))
+      std::cerr << "warning: " << r.path << ": " << r.warning_count - r.warnings.size()
+                << " more warnings\n";
+    warnings += r.warning_count;
     if (progress)
       std::cerr << "[" << i + 1 << "/" << files.size() << "] " << r.path << ": "
                 << to_string(r.status)
@@ -55,20 +63,31 @@ int run(const Opts& o) {
     f["trip_id"] = r.trip_id ? nlohmann::json(*r.trip_id) : nlohmann::json(nullptr);
     f["error"] = r.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.error);
     if (!r.sha256.empty()) f["sha256"] = r.sha256;
+    f["warning_count"] = r.warning_count;
+    f["warnings"] = nlohmann::json::array();
+    for (const ParseWarning& w : r.warnings)
+      f["warnings"].push_back(
+          {{"line", w.line}, {"column", w.column}, {"field", w.field}, {"message", w.message}});
     out_files.push_back(std::move(f));
     if (!o.json && r.status != IngestStatus::kRejected)
       std::cout << to_string(r.status) << "\t" << r.path << "\ttrip " << r.trip_id.value_or(0)
-                << "\t" << r.rows << " rows\n";
+                << "\t" << r.rows << " rows"
+                << (r.warning_count ? "\t" + std::to_string(r.warning_count) + " warnings" : "")
+                << "\n";
   }
   if (o.json) {
     nlohmann::json j = {
         {"files", out_files},
         {"totals",
-         {{"ingested", n_ing}, {"duplicate", n_dup}, {"rejected", n_rej}, {"rows", rows}}}};
+         {{"ingested", n_ing},
+          {"duplicate", n_dup},
+          {"rejected", n_rej},
+          {"rows", rows},
+          {"warnings", warnings}}}};
     std::cout << j.dump() << "\n";
   } else {
     std::cout << n_ing << " ingested, " << n_dup << " duplicate, " << n_rej << " rejected, " << rows
-              << " rows\n";
+              << " rows, " << warnings << " warnings\n";
   }
   return n_rej > 0 ? ltd::cli::kExitPartial : ltd::cli::kExitOk;
 }

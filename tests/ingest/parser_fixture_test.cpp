@@ -46,7 +46,10 @@ TEST(ParserFixture, Utf8HeaderRowsContent) {
   EXPECT_EQ(h.end_station, "茶坞");
   EXPECT_EQ(h.start_date, "2016-12-14");
   EXPECT_EQ(h.pipe_standard_kpa, 600.0);
-  ASSERT_EQ(h.facts.size(), 21u);
+  // 21 header rows, and the standstill test's 检测列车管定压 record (line 24: after the
+  // first record, before the train moves) is a fact too.
+  ASSERT_EQ(h.facts.size(), 22u);
+  EXPECT_EQ(h.facts[21], (std::pair<std::string, std::string>{"检测列车管定压", "600"}));
   EXPECT_EQ(h.facts[2].first, "客货/本补");
   EXPECT_EQ(h.facts[2].second, "货本,车次：3501");
   EXPECT_EQ(h.facts[6].second, "20160吨");

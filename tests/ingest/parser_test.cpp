@@ -318,13 +318,105 @@ TEST(ParserHeader, ExplicitTrainWinsOverCombinedValue) {
   EXPECT_EQ(f.header.train_number, "3599");
 }
 
-TEST(ParserHeader, HeaderEventAfterFirstRecordIsARecord) {
-  const ParsedFile f =
-      parse(kRowsHeader + ",车次,,3501\n08:00:00,开车,0,\n08:00:05,检测列车管定压,0,600\n");
+TEST(ParserHeader, OpeningKeyAfterTheTrainMovesIsARecord) {
+  // 检测列车管定压 is also an event: among the opening records a fact and a record, once
+  // the train has moved (speed > 0) a record only.
+  const ParsedFile f = parse(kRowsHeader +
+                             ",车次,,3501\n08:00:00,开车,0,\n08:00:03,检测列车管定压,0,600\n"
+                             "08:00:04,速度变化,2,\n08:00:05,检测列车管定压,2,500\n");
   EXPECT_EQ(f.header.train_number, "3501");
-  ASSERT_EQ(f.rows.size(), 2u);
+  ASSERT_EQ(f.rows.size(), 4u);
   EXPECT_EQ(f.rows[1].event_name, "检测列车管定压");
-  EXPECT_EQ(f.header.pipe_standard_kpa, std::nullopt);
+  EXPECT_EQ(f.rows[3].event_name, "检测列车管定压");
+  EXPECT_EQ(f.header.pipe_standard_kpa, 600.0);
+  ASSERT_EQ(f.header.facts.size(), 2u);
+  EXPECT_EQ(f.header.facts[1], (std::pair<std::string, std::string>{"检测列车管定压", "600"}));
+}
+
+TEST(ParserHeader, FactsAmongAndAfterOpeningRecords) {
+  // The real UTF-8 layout: LKJ开始, 定量记录, version rows, a bare decimal code and a mode
+  // row come first, then the header facts in the same second; header-only keys still
+  // count after the train moves. Every fact stays verbatim in file order.
+  const std::string text =
+      "时间,事件,交路id,速度,管压,其他\n"
+      "2023-06-04 17:29:01,LKJ开始,5,,,\n"
+      "2023-06-04 17:29:01,定量记录,5,0,0,\n"
+      "2023-06-04 17:29:01,37600,5,0,0,A备B主\n"
+      "2023-06-04 17:29:01,A机、B机版本,5,0,0,\"A机监控版本:2020-11-18,B机监控版本:2020-11-18\"\n"
+      "2023-06-04 17:29:01,模式状态,5,0,0,\n"
+      "2023-06-04 17:29:01,客货/本补,5,0,0,\"货本,车次：3501\"\n"
+      "2023-06-04 17:29:01,总重,5,0,0,1529\n"
+      "2023-06-04 17:29:01,载重,5,0,0,392\n"
+      "2023-06-04 17:29:01,辆数,5,0,0,50\n"
+      "2023-06-04 17:29:01,计长,5,0,0,62.400000000000006\n"
+      "2023-06-04 17:29:02,检测列车管定压,5,0,0,600\n"
+      "2023-06-04 17:31:00,开车,5,1,600,\n"
+      "2023-06-04 17:31:10,机车型号修改,5,5,600,和谐电1C\n"
+      "2023-06-04 17:31:11,机车号,5,5,600,\"92,单节\"\n"
+      "2023-06-04 17:31:12,检测列车管定压,5,6,600,500\n";
+  const ParsedFile f = parse(text);
+  const TripHeader& h = f.header;
+  EXPECT_EQ(h.train_number, "3501");
+  EXPECT_EQ(h.service_kind, "freight");
+  EXPECT_EQ(h.loco_role, "main");
+  EXPECT_EQ(h.gross_t, 1529.0);
+  EXPECT_EQ(h.payload_t, 392.0);
+  EXPECT_EQ(h.cars, 50);
+  EXPECT_EQ(h.length_units, 62.4);  // the tool's binary noise dropped
+  EXPECT_EQ(h.pipe_standard_kpa, 600.0);
+  EXPECT_EQ(h.loco_type, "HXD1C");
+  EXPECT_EQ(h.loco_number, "92");
+  EXPECT_EQ(h.route, "5");               // from the rows' 交路id
+  EXPECT_EQ(h.start_date, "2023-06-04");  // from the first full datetime
+  const std::vector<std::pair<std::string, std::string>> facts = {
+      {"客货/本补", "货本,车次：3501"}, {"总重", "1529"}, {"载重", "392"},
+      {"辆数", "50"}, {"计长", "62.400000000000006"}, {"检测列车管定压", "600"},
+      {"机车型号修改", "和谐电1C"}, {"机车号", "92,单节"}};
+  EXPECT_EQ(h.facts, facts);
+  // Records: everything that is not a fact, in order; the 37600 row keeps its code.
+  std::vector<std::string> events;
+  for (const RecordRow& r : f.rows) events.push_back(r.event_name);
+  EXPECT_EQ(events, (std::vector<std::string>{"LKJ开始", "定量记录", "37600", "A机、B机版本",
+                                              "模式状态", "检测列车管定压", "开车",
+                                              "检测列车管定压"}));
+  EXPECT_EQ(f.rows[2].event_code, 37600);
+  EXPECT_EQ(f.rows[2].other, "A备B主");
+  EXPECT_EQ(f.warning_count, 0) << f.warnings.front().message;
+}
+
+TEST(ParserHeader, LocoTypeAliases) {
+  auto type = [](const std::string& v) {
+    return parse(kRowsHeader + ",机车型号,," + v + "\n" + kRecords).header.loco_type;
+  };
+  EXPECT_EQ(type("和谐电1C"), "HXD1C");
+  EXPECT_EQ(type("和谐1"), "HXD1");
+  EXPECT_EQ(type("韶山4改"), "SS4G");
+  EXPECT_EQ(type("韶山4改进型"), "SS4G");
+  EXPECT_EQ(type("hxd1"), "HXD1");
+  EXPECT_EQ(type("ＨＸＤ２"), "HXD2");
+  EXPECT_EQ(type("东风4B"), "DF4B");
+  EXPECT_EQ(type("和谐内3"), "HXN3");
+  EXPECT_EQ(type("HXD-1"), "HXD1");
+  // Unknown: kept as written, with a warning naming the fact's line and column.
+  const ParsedFile f = parse(kRowsHeader + ",机车型号,,神秘号\n" + kRecords);
+  EXPECT_EQ(f.header.loco_type, "神秘号");
+  ASSERT_EQ(f.warning_count, 1);
+  EXPECT_EQ(f.warnings[0].line, 2);
+  EXPECT_EQ(f.warnings[0].column, 4);
+  EXPECT_EQ(f.warnings[0].field, "机车型号");
+  // 机车型号修改 (a correction) wins over 机车型号 in either order.
+  EXPECT_EQ(parse(kRowsHeader + ",机车型号,,SS4\n,机车型号修改,,和谐1\n" + kRecords)
+                .header.loco_type,
+            "HXD1");
+  EXPECT_EQ(parse(kRowsHeader + ",机车型号修改,,和谐1\n,机车型号,,SS4\n" + kRecords)
+                .header.loco_type,
+            "HXD1");
+}
+
+TEST(ParserHeader, DateFromFileHeaderText) {
+  const ParsedFile f = parse(kRowsHeader + ",文件头,,LKJ-2000 2023年6月4日 运行记录\n" + kRecords);
+  EXPECT_EQ(f.header.start_date, "2023-06-04");
+  EXPECT_EQ(f.rows[0].time_ms, (19512) * kDay + hms(8, 0, 0));  // 2023-06-04 = day 19512
 }
 
 TEST(ParserHeader, FileNamePatternFillsTrainDriverAndDay) {
@@ -346,11 +438,33 @@ TEST(ParserHeader, FileNamePatternFillsTrainDriverAndDay) {
   EXPECT_EQ(parse(kRowsHeader + kRecords, o).header.train_number, std::nullopt);
 }
 
-TEST(ParserHeader, BadHeaderValuesRejected) {
-  expect_error("总重=很重\n" + kRowsHeader + kRecords, 1, 0, "总重", "not a number");
-  expect_error(kRowsHeader + ",辆数,,21.5\n" + kRecords, 2, 4, "辆数", "integer");
-  expect_error(kRowsHeader + ",开车日期,,2016-13-01\n" + kRecords, 2, 4, "开车日期", "not a date");
-  expect_error("定压=6000\n" + kRowsHeader + kRecords, 1, 0, "定压", "out of range");
+TEST(ParserHeader, BadHeaderValuesWarnedNotRejected) {
+  // A header value is not a measured value: kept in the facts, the field left unset,
+  // a warning naming line, column and key.
+  struct Case {
+    std::string text;
+    std::int64_t line, column;
+    std::string field, reason;
+  };
+  const Case cases[] = {
+      {"总重=很重\n" + kRowsHeader + kRecords, 1, 0, "总重", "not a number"},
+      {"总重=0\n" + kRowsHeader + kRecords, 1, 0, "总重", "not positive"},
+      {kRowsHeader + ",辆数,,21.5\n" + kRecords, 2, 4, "辆数", "integer"},
+      {kRowsHeader + ",开车日期,,2016-13-01\n" + kRecords, 2, 4, "开车日期", "not a date"},
+      {"定压=6000\n" + kRowsHeader + kRecords, 1, 0, "定压", "out of range"},
+      {kRowsHeader + ",客货/本补,,??\n" + kRecords, 2, 4, "客货/本补", "unrecognised"},
+  };
+  for (const Case& c : cases) {
+    const ParsedFile f = parse(c.text);
+    ASSERT_EQ(f.warning_count, 1) << c.text;
+    EXPECT_EQ(f.warnings[0].line, c.line) << c.text;
+    EXPECT_EQ(f.warnings[0].column, c.column) << c.text;
+    EXPECT_EQ(f.warnings[0].field, c.field) << c.text;
+    EXPECT_NE(f.warnings[0].message.find(c.reason), std::string::npos) << f.warnings[0].message;
+    EXPECT_EQ(f.header.facts.size(), 1u);
+    EXPECT_EQ(f.rows.size(), 2u);
+  }
+  EXPECT_EQ(parse("总重=很重\n" + kRowsHeader + kRecords).header.gross_t, std::nullopt);
 }
 
 // ---------------------------------------------------------------- time
@@ -477,7 +591,15 @@ TEST(ParserHandle, CombinedStates) {
   const ParsedFile empty = parse("时间,事件,速度,工况\n08:00:00,a,0,\n");
   EXPECT_EQ(empty.rows[0].handle_state, std::nullopt);
   EXPECT_EQ(empty.rows[0].mode, std::nullopt);
-  expect_error("时间,事件,速度,工况\n08:00:00,a,0,向上飞\n", 2, 4, "工况", "unrecognised 工况");
+  // An unknown word: kept as written, read as nothing, a warning at its line and column.
+  const ParsedFile odd = parse("时间,事件,速度,工况\n08:00:00,开车,0,向上飞\n");
+  EXPECT_EQ(odd.rows[0].handle_state, "向上飞");
+  EXPECT_EQ(odd.rows[0].mode, std::nullopt);
+  ASSERT_EQ(odd.warning_count, 1);
+  EXPECT_EQ(odd.warnings[0].line, 2);
+  EXPECT_EQ(odd.warnings[0].column, 4);
+  EXPECT_EQ(odd.warnings[0].field, "工况");
+  EXPECT_NE(odd.warnings[0].message.find("向上飞"), std::string::npos);
 }
 
 TEST(ParserHandle, SplitColumnsEqualCombined) {
@@ -491,8 +613,32 @@ TEST(ParserHandle, SplitColumnsEqualCombined) {
       "time,event,speed,neutral,direction,traction_brake\n08:00:00,a,0,零,前,\n"
       "08:00:01,b,3,非,前,牵\n08:00:02,c,3,非,后,制\n");
   expect_same_content(split, english);
-  expect_error("时间,事件,速度,零位,前后,牵制\n08:00:00,a,0,零,左,\n", 2, 5, "前后",
-               "unrecognised 工况 part");
+  const ParsedFile odd = parse("时间,事件,速度,零位,前后,牵制\n08:00:00,开车,0,零,左,\n");
+  EXPECT_EQ(odd.rows[0].handle_state, "零左");
+  EXPECT_EQ(odd.rows[0].neutral, std::nullopt);
+  ASSERT_EQ(odd.warning_count, 1);
+  EXPECT_EQ(odd.warnings[0].line, 2);
+  EXPECT_EQ(odd.warnings[0].column, 5);
+  EXPECT_EQ(odd.warnings[0].field, "前后");
+}
+
+TEST(ParserHandle, CentreInSplitColumns) {
+  // The vendor layout: 中 is the centre of 前后 (no direction) and 牵制 (neither).
+  const ParsedFile f = parse(
+      "时间,事件,速度,零位,前后,牵制\n08:00:00,开车,0,零,中,中\n08:00:01,开车,3,非,前,中\n"
+      "08:00:02,开车,3,非,前,牵\n08:00:03,开车,3,非,中,制\n");
+  ASSERT_EQ(f.rows.size(), 4u);
+  EXPECT_EQ(f.warning_count, 0);
+  EXPECT_EQ(f.rows[0].handle_state, "零中中");
+  EXPECT_EQ(f.rows[0].neutral, true);
+  EXPECT_EQ(f.rows[0].direction, 0);
+  EXPECT_EQ(f.rows[0].mode, HandleMode::Idle);
+  EXPECT_EQ(f.rows[1].neutral, false);
+  EXPECT_EQ(f.rows[1].direction, 1);
+  EXPECT_EQ(f.rows[1].mode, HandleMode::Idle);
+  EXPECT_EQ(f.rows[2].mode, HandleMode::Traction);
+  EXPECT_EQ(f.rows[3].direction, 0);
+  EXPECT_EQ(f.rows[3].mode, HandleMode::Brake);
 }
 
 TEST(ParserHandle, LevelWithPercentOrGrade) {
