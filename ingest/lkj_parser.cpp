@@ -19,6 +19,7 @@
 #include "ingest/lkj_fields.h"
 #include "ingest/lkj_record.h"
 #include "ingest/loco_types.h"
+#include "ingest/xls_reader.h"
 
 namespace ltd::ingest {
 namespace {
@@ -826,8 +827,17 @@ ParsedFile Parser::run() {
   if (options_.km_unit != "auto" && options_.km_unit != "m" && options_.km_unit != "km") {
     fixed_km_unit();  // throws
   }
-  const DecodedText decoded = decode_export(bytes_, options_.encoding, file_);
-  const std::string_view text = decoded.text(bytes_);
+  // An .xls sheet becomes the same text table (UTF-8, TAB) and goes through the same
+  // parser; `table` lives until the sink's end() has returned.
+  std::string table;
+  std::string_view input = bytes_;
+  const bool xls = is_xls(bytes_);
+  if (xls) {
+    table = xls_to_table(bytes_, file_);
+    input = table;
+  }
+  const DecodedText decoded = decode_export(input, xls ? "utf-8" : options_.encoding, file_);
+  const std::string_view text = decoded.text(input);
   out_.encoding = decoded.encoding;
 
   std::int64_t line = 1;

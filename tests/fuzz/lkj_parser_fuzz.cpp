@@ -1,6 +1,7 @@
 // libFuzzer target for parse_lkj: any input must either parse or throw ParseError.
 // Any other exception, crash, leak or sanitizer report is a bug.
-// Seed corpus: tests/fuzz/corpus/lkj_parser/ (copies of tests/fixtures/lkj/).
+// Seed corpus: tests/fuzz/corpus/lkj_parser/ (copies of tests/fixtures/lkj/, the .xls
+// layouts included: an .xls goes through libfreexl first).
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
@@ -23,6 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         std::string_view(reinterpret_cast<const char*>(data), size), options);
     // Invariants of an accepted file.
     if (f.separator != ',' && f.separator != '\t') __builtin_trap();
+    if (f.warnings.size() > ltd::ingest::kMaxWarnings) __builtin_trap();
+    if (f.warning_count < static_cast<std::int64_t>(f.warnings.size())) __builtin_trap();
     for (const auto& r : f.rows) {
       if (r.line < 1) __builtin_trap();
       if (r.speed_kmh && (*r.speed_kmh < 0 || *r.speed_kmh > 400)) __builtin_trap();

@@ -67,6 +67,27 @@ inline std::string dump(store::Connection& c, const std::string& sql) {
   return out;
 }
 
+// Everything stored about a trip except ids, file facts and fact keys.
+inline std::string trip_content(store::Connection& db, std::int64_t trip) {
+  const std::string id = std::to_string(trip);
+  return dump(
+             db,
+             "SELECT train_number, driver_id, driver_name, co_driver_id, loco_type, loco_number, "
+             "route, service_kind, loco_role, device, depot, start_station, end_station, "
+             "start_date, gross_t, cars, length_units, payload_t, loaded_cars, empty_cars, "
+             "passenger_cars, pipe_standard_kpa, formation, start_ms, end_ms, row_count, "
+             "(SELECT json_group_array(value ->> 1) FROM json_each(facts)) "
+             "FROM trips WHERE id = " +
+                 id) +
+         dump(db,
+                        "SELECT seq, line, source_seq, time_ms, event_name, event_code, "
+                        "route_id, km_post_m, distance_m, signal_id, signal_type, cab_signal, "
+                        "speed_kmh, limit_kmh, handle_state, neutral, direction, mode, "
+                        "handle_level, pipe_kpa, cylinder_kpa, eq_res_kpa, eq_res2_kpa, "
+                        "rpm_current, other, extra FROM records WHERE trip_id = " +
+                            id + " ORDER BY seq");
+}
+
 inline std::int64_t count(store::Connection& c, const std::string& table) {
   store::Statement st = c.prepare("SELECT count(*) FROM " + table);
   st.step();
