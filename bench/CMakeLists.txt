@@ -5,5 +5,6 @@ foreach(f IN LISTS benches)
   add_executable(${n} ${f})
   set_target_properties(${n} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   target_link_libraries(${n} PRIVATE ltd_ingest ltd_store ltd_engine Threads::Threads)
-  target_compile_definitions(${n} PRIVATE LTDSCORE_BIN="$<TARGET_FILE:ltdscore>")
+  target_compile_definitions(${n} PRIVATE LTDSCORE_BIN="$<TARGET_FILE:ltdscore>"
+                             LTD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endforeach()

@@ -1,6 +1,7 @@
 // Ingest throughput against sqlite3's own CSV import of the same rows.
 //
-//   ingest_bench [--rows N] [--runs R] [--no-key] [--json] [--keep DIR]
+//   ingest_bench [--rows N] [--runs R] [--format csv|gbk|xls|all] [--no-key] [--json]
+//                [--keep DIR]
 //
 // 1. Generates an N-row LKJ export (UTF-8 CSV, ingest_synth.h) in a temp dir.
 // 2. Times `ltdscore ingest` of it into a fresh store (the whole process: read,
@@ -15,9 +16,16 @@
 // 4. Repeats the ingest in-process to split the time into hash / parse /
 //    insert / commit. Load averages before and after are printed: the figures
 //    are only comparable on a quiet machine.
+// --format gbk | xls | all: the same rows also as the vendor's GBK tab text and
+// .xls sheet (written untimed by tools/lkj_convert.py with Debian's python3 +
+// python3-xlwt; times as HH:MM:SS / time-of-day cells, as the vendor writes them),
+// each ingested R times like the CSV: rows/s of every form, against .import and
+// against the CSV path, and a check that every form stored the same records. A
+// BIFF8 sheet holds at most 65,535 data rows, so with xls the default is 65,000.
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <vector>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -98,16 +106,18 @@ constexpr const char* kPlainKey = ", PRIMARY KEY (trip_id, seq)) WITHOUT ROWID;"
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::int64_t rows = 1000000;
+  std::int64_t rows = -1;
   int runs = 3;
   bool json = false, no_key = false;
-  std::string keep;
+  std::string keep, format = "csv";
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--rows" && i + 1 < argc)
       rows = std::atoll(argv[++i]);
     else if (a == "--runs" && i + 1 < argc)
       runs = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--format" && i + 1 < argc)
+      format = argv[++i];
     else if (a == "--no-key")
       no_key = true;
     else if (a == "--json")
@@ -115,9 +125,23 @@ int main(int argc, char** argv) {
     else if (a == "--keep" && i + 1 < argc)
       keep = argv[++i];
     else {
-      std::cerr << "usage: ingest_bench [--rows N] [--runs R] [--no-key] [--json] [--keep DIR]\n";
+      std::cerr << "usage: ingest_bench [--rows N] [--runs R] [--format csv|gbk|xls|all] "
+                   "[--no-key] [--json] [--keep DIR]\n";
       return 2;
     }
+  }
+  std::vector<std::string> forms = {"csv"};
+  if (format == "gbk" || format == "xls") forms.push_back(format);
+  if (format == "all") forms = {"csv", "gbk", "xls"};
+  if (forms.size() == 1 && format != "csv") {
+    std::cerr << "ingest_bench: unknown --format " << format << "\n";
+    return 2;
+  }
+  const bool xls = std::find(forms.begin(), forms.end(), "xls") != forms.end();
+  if (rows < 0) rows = xls ? 65000 : 1000000;
+  if (xls && rows > 65000) {
+    std::cerr << "ingest_bench: an .xls sheet holds at most 65,535 rows (header rows included)\n";
+    return 2;
   }
   namespace fs = std::filesystem;
   std::random_device rd;
@@ -126,6 +150,7 @@ int main(int argc, char** argv) {
                      : fs::path(keep);
   fs::create_directories(dir);
   const fs::path exp = dir / "trip.csv", db = dir / "bench.db", plain = dir / "plain.csv",
+                 exp_gbk = dir / "trip_gbk.txt", exp_xls = dir / "trip.xls",
                  pdb = dir / "plain.db", script = dir / "import.sql", db2 = dir / "split.db";
   for (const auto& p : {db, pdb, db2}) remove_db(p);
   const std::string load_before = loadavg();
@@ -134,6 +159,13 @@ int main(int argc, char** argv) {
   const std::string bytes = ltd::ingest::synth_lkj_csv(so);
   std::ofstream(exp, std::ios::binary)
       .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (forms.size() > 1) {  // the other forms of the same rows, untimed
+    timed_system("/usr/bin/python3 " + q(fs::path(LTD_SOURCE_DIR) / "tools/lkj_convert.py") + " " +
+                 q(exp) + " --time-of-day --gbk-tab " + q(exp_gbk) + " --xls " + q(exp_xls));
+  }
+  auto form_path = [&](const std::string& f) {
+    return f == "gbk" ? exp_gbk : f == "xls" ? exp_xls : exp;
+  };
 
   // 2 and 3, alternating: ltdscore ingest (the whole process) and sqlite3
   // .import of the same rows as plain CSV (exported once, after the first ingest).
@@ -166,6 +198,49 @@ int main(int argc, char** argv) {
   }
   const double ingest_s = median(ingest_runs), import_s = median(import_runs);
   const double ingest_cpu = median(ingest_cpus), import_cpu = median(import_cpus);
+
+  // The other forms: the same ingest command, R runs each, medians.
+  struct Form {
+    std::string name;
+    double mb = 0, wall_s = 0, cpu_s = 0;
+    std::vector<double> runs;
+  };
+  std::vector<Form> others;
+  // What the CSV stored (the split below re-ingests into db2): the forms must match.
+  auto records_checksum = [](const fs::path& p) {
+    ltd::store::Connection c(p.string(), /*read_only=*/true);
+    auto st = c.prepare(
+        "SELECT count(*) || '|' || sum(time_ms) || '|' || total(km_post_m) || '|' || "
+        "total(speed_kmh) || '|' || total(pipe_kpa) || '|' || total(cylinder_kpa) || '|' || "
+        "sum(length(event_name) + coalesce(length(handle_state), 0) + coalesce(length(other), "
+        "0)) FROM records");
+    st.step();
+    return st.text(0);
+  };
+  const std::string csv_sum = forms.size() > 1 ? records_checksum(db) : std::string();
+  for (std::size_t k = 1; k < forms.size(); ++k) {
+    Form f;
+    f.name = forms[k];
+    f.mb = static_cast<double>(fs::file_size(form_path(f.name))) / 1e6;
+    std::vector<double> cpus;
+    const std::string cmd = std::string(LTDSCORE_BIN) + " ingest -q " + q(form_path(f.name)) +
+                            " --db " + q(db) + " >/dev/null";
+    for (int run = 0; run < runs; ++run) {
+      remove_db(db);
+      timed_system("sync");
+      double cpu = 0;
+      f.runs.push_back(timed_system(cmd, &cpu));
+      cpus.push_back(cpu);
+    }
+    f.wall_s = median(f.runs);
+    f.cpu_s = median(cpus);
+    if (const std::string sum = records_checksum(db); sum != csv_sum) {
+      std::cerr << "ingest_bench: " << f.name << " stored other records than the CSV: " << sum
+                << " vs " << csv_sum << "\n";
+      return 3;
+    }
+    others.push_back(std::move(f));
+  }
 
   // 4. In-process split.
   double split_total = 0;
@@ -206,6 +281,20 @@ int main(int argc, char** argv) {
                                 {"ltdscore_ingest_cpu_s", ingest_cpu},
                                 {"sqlite3_import_cpu_s", import_cpu},
                                 {"ratio_cpu", ratio_cpu},
+                                {"forms",
+                                 [&] {
+                                   nlohmann::json a = nlohmann::json::array();
+                                   for (const Form& f : others)
+                                     a.push_back({{"format", f.name},
+                                                  {"file_mb", f.mb},
+                                                  {"runs_s", f.runs},
+                                                  {"ingest_s", f.wall_s},
+                                                  {"ingest_cpu_s", f.cpu_s},
+                                                  {"rows_per_s", rows / f.wall_s},
+                                                  {"vs_import", rows / f.wall_s / import_rps},
+                                                  {"vs_csv", ingest_s / f.wall_s}});
+                                   return a;
+                                 }()},
                                 {"split_s",
                                  {{"total", split_total},
                                   {"sha256", t.hash_s},
@@ -235,6 +324,12 @@ int main(int argc, char** argv) {
         "in-process split: total %.3f s = sha256 %.3f + parse %.3f + insert %.3f + "
         "commit %.3f\n",
         split_total, t.hash_s, t.parse_s, t.insert_s, t.commit_s);
+    for (const Form& f : others) {
+      std::printf("%-4s ingest     : %8.3f s  %10.0f rows/s  (median; %.1f MB; cpu %.3f s)  "
+                  "vs .import %.2f, vs UTF-8 CSV %.2f\n",
+                  f.name.c_str(), f.wall_s, rows / f.wall_s, f.mb, f.cpu_s,
+                  rows / f.wall_s / import_rps, ingest_s / f.wall_s);
+    }
   }
   if (keep.empty()) fs::remove_all(dir);
   return 0;

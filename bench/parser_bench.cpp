@@ -1,6 +1,9 @@
 // Parser throughput: generates a synthetic LKJ export in memory (header rows + N
 // records, 19 columns, realistic values) and times parse_lkj on it.
 // Usage: parser_bench [rows=1000000] [repeats=3] [utf8|gbk] [collect|stream]
+//        parser_bench --file PATH [repeats=3] [collect|stream]
+//   --file: an export on disk instead (any form: UTF-8 / GBK text, .xls); for an .xls
+//           the sheet-to-table conversion (xls_to_table) is also timed on its own.
 //   collect: parse_lkj (every row into a RecordRow vector, as the analysis reads it);
 //   stream:  parse_lkj_stream into a sink that only touches each row (the ingest path
 //            without the store).
@@ -13,6 +16,10 @@
 #include <string>
 
 #include "ingest/lkj_record.h"
+#include "ingest/xls_reader.h"
+
+#include <fstream>
+#include <sstream>
 
 namespace {
 
@@ -60,11 +67,31 @@ struct CountSink final : ltd::ingest::RowSink {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const long rows = argc > 1 ? std::atol(argv[1]) : 1'000'000;
+  const bool from_file = argc > 2 && std::string(argv[1]) == "--file";
+  if (from_file) {  // shift: parser_bench --file PATH [repeats] [collect|stream]
+    argv += 1;
+    argc -= 1;
+  }
+  const long rows = argc > 1 && !from_file ? std::atol(argv[1]) : 1'000'000;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 3;
-  const bool gbk = argc > 3 && std::string(argv[3]) == "gbk";
-  const bool stream = argc > 4 && std::string(argv[4]) == "stream";
-  std::string data = make_export(rows);
+  const bool gbk = !from_file && argc > 3 && std::string(argv[3]) == "gbk";
+  const bool stream = argc > (from_file ? 3 : 4) &&
+                      std::string(argv[from_file ? 3 : 4]) == "stream";
+  std::string data;
+  if (from_file) {
+    std::ifstream in(argv[1], std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    data = ss.str();
+    if (ltd::ingest::is_xls(data)) {
+      const std::clock_t c0 = std::clock();
+      const std::string table = ltd::ingest::xls_to_table(data, argv[1]);
+      std::printf("xls_to_table: cpu %.3f s -> %.1f MB of text\n",
+                  static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC, table.size() / 1e6);
+    }
+  } else {
+    data = make_export(rows);
+  }
   if (gbk) {  // convert with glibc iconv, as a GBK export would arrive
     iconv_t cd = iconv_open("GB18030", "UTF-8");
     std::string conv(data.size() * 2, '\0');
@@ -76,8 +103,12 @@ int main(int argc, char** argv) {
     conv.resize(conv.size() - dst_left);
     data.swap(conv);
   }
-  std::printf("input: %ld rows, %.1f MB (%s, %s)\n", rows, data.size() / 1e6,
-              gbk ? "gb18030" : "utf-8", stream ? "stream" : "collect");
+  if (from_file)
+    std::printf("input: %s, %.1f MB (%s)\n", argv[1], data.size() / 1e6,
+                stream ? "stream" : "collect");
+  else
+    std::printf("input: %ld rows, %.1f MB (%s, %s)\n", rows, data.size() / 1e6,
+                gbk ? "gb18030" : "utf-8", stream ? "stream" : "collect");
   double best = 1e30;
   std::size_t parsed = 0;
   for (int r = 0; r < repeats; ++r) {
@@ -96,5 +127,5 @@ int main(int argc, char** argv) {
                 wall, parsed / s / 1e6, data.size() / s / 1e6);
   }
   std::printf("best: cpu %.3f s  %.2f M rows/s (%zu rows)\n", best, parsed / best / 1e6, parsed);
-  return parsed == static_cast<std::size_t>(rows) ? 0 : 1;
+  return from_file || parsed == static_cast<std::size_t>(rows) ? 0 : 1;
 }
