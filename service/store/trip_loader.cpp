@@ -162,7 +162,9 @@ TripContext resolve_trip_context(Connection& db, const StoredTrip& trip,
   f.payload_t = h.payload_t.value_or(0.0);
   f.loco_type = h.loco_type.value_or("");
   std::string note = "equivalent consist from the header";
-  if (!f.loco_type.empty()) {
+  if (f.loco_type.empty()) {
+    note += "; no locomotive type (机车型号) in the header, HXD1 assumed";
+  } else {
     const engine::VehicleType* loco = cat.find(f.loco_type);
     if (!loco || loco->kind != engine::VehicleKind::Locomotive) {
       note += "; locomotive type \"" + f.loco_type + "\" not in the catalogue, HXD1 assumed";

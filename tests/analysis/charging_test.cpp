@@ -14,7 +14,6 @@
 namespace ltd::analysis {
 namespace {
 
-using ingest::HandleMode;
 using testing::TripScript;
 
 ControlTimeline timeline(const TripScript& k) {
@@ -57,9 +56,7 @@ TripScript charging_start_trip() {
   k.advance(90.0);
   k.release();
   k.advance(300.0);  // recharged before departure (no recharge_incomplete)
-  k.handle(HandleMode::Traction, 50);
-  k.advance_to_speed(60, 0.3);
-  k.handle(HandleMode::Idle, 0);
+  k.depart(60, 50);
   k.apply(60);
   k.advance_to_speed(40, -0.2);
   k.release();
@@ -112,9 +109,7 @@ TEST(Charging, WithoutTheChargingRuleTheStartWouldBeA600KpaApplication) {
 
 TEST(Charging, RechargeAfterAnEmergencyIsNoApplication) {
   TripScript k;
-  k.handle(HandleMode::Traction, 60);
-  k.advance_to_speed(60, 0.3);
-  k.handle(HandleMode::Idle, 0);
+  k.depart(60);
   k.advance(20.0);
   // Emergency: the pipe vents in a second, the eq-res follows slowly.
   set(k, 580, 400);
@@ -163,9 +158,7 @@ TEST(Charging, PipeOnlyRecordRechargedToAPlateauEndsTheEmergency) {
   // 580 kPa and stays there (its last step is not written); the standstill
   // test that follows is an application of its own, not part of the emergency.
   TripScript k;
-  k.handle(HandleMode::Traction, 60);
-  k.advance_to_speed(40, 0.3);
-  k.handle(HandleMode::Idle, 0);
+  k.depart(40);
   set(k, 600, 590);
   set(k, 600, 100);
   k.advance_to_speed(0, -1.0);
@@ -264,9 +257,7 @@ TEST(StandstillTests, KindsAndNoRunningBrakeViolations) {
   EXPECT_TRUE(check_rules(tl).empty()) << nlohmann::json(check_rules(tl)).dump(1);
   // The same reductions while moving are violations (the rules are unchanged).
   TripScript m;
-  m.handle(HandleMode::Traction, 60);
-  m.advance_to_speed(60, 0.3);
-  m.handle(HandleMode::Idle, 0);
+  m.depart(60);
   m.apply(30);
   m.advance(40.0);
   m.release();
@@ -286,9 +277,7 @@ TEST(StandstillTests, HoldingReductionAfterTheStopIsNotCumulative) {
   // (the reduction while moving was 120). The same 180 kPa made while moving is one.
   for (const bool moving : {false, true}) {
     TripScript k;
-    k.handle(HandleMode::Traction, 60);
-    k.advance_to_speed(30, 0.3);
-    k.handle(HandleMode::Idle, 0);
+    k.depart(30);
     k.apply(120);
     if (!moving) k.advance_to_speed(0, -0.5);
     for (double p = 460; p >= 410; p -= 20) set(k, p, p - 10, "均缸压力变化");

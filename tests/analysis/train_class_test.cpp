@@ -14,7 +14,6 @@
 namespace ltd::analysis {
 namespace {
 
-using ingest::HandleMode;
 using testing::TripScript;
 
 ingest::TripHeader header(std::optional<int> cars, std::optional<double> gross,
@@ -67,9 +66,7 @@ TEST(TrainClass, TheLkjSplitAndTheOtherClasses) {
 // Departure, one 50 kPa application released at `release_kmh`, coast on.
 TripScript release_at(double release_kmh) {
   TripScript k;
-  k.handle(HandleMode::Traction, 60);
-  k.advance_to_speed(45, 0.3);
-  k.handle(HandleMode::Idle, 0);
+  k.depart(45);
   k.apply(50);
   k.advance_to_speed(release_kmh, -0.3);
   k.release();

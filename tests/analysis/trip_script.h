@@ -82,6 +82,12 @@ class TripScript {
     level_pct = pct;
     row("手柄级位变化");
   }
+  // Traction at `pct` up to `kmh`, then the handle back to idle.
+  void depart(double kmh, double pct = 60.0, double a = 0.3) {
+    handle(ingest::HandleMode::Traction, pct);
+    advance_to_speed(kmh, a);
+    handle(ingest::HandleMode::Idle, 0.0);
+  }
   void set_eq(double p) {
     eq = p;
     pipe = std::max(0.0, p - 10.0);

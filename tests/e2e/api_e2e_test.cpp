@@ -20,11 +20,10 @@
 #include <thread>
 #include <unistd.h>
 
-#include "service/http/context.h"
-#include "service/http/server.h"
 #include "service/store/recommendations.h"
 #include "service/store/scoring_batch.h"
 #include "service/store/store.h"
+#include "tests/e2e/loopback_server.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -95,9 +94,6 @@ class ApiE2E : public ::testing::Test {
       src.exec("VACUUM INTO '" + db_.string() + "'");
     }
     { ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist); }  // WAL, checks
-    ctx_ = new ltd::http::ApiContext();
-    ctx_->db_path = db_.string();
-    ctx_->version = "test";
     {
       ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
       auto st = s.db().prepare("SELECT MIN(driver_id), MAX(driver_id) FROM trips");
@@ -105,30 +101,22 @@ class ApiE2E : public ::testing::Test {
       driver_a_ = st.text(0);
       driver_b_ = st.text(1);
     }
-    ctx_->config = ltd::http::ServerConfig::from_json(json{
-        {"max_body_bytes", 4 << 20},
-        {"max_page_size", 100},
-        {"max_points", 2000},
-        {"tokens",
-         {{{"name", "analyst"}, {"role", "analyst"}, {"token", kAnalyst}},
-          {{"name", "a"}, {"role", "driver"}, {"driver_id", driver_a_}, {"token", kDriverA}}}}});
-    ltd::http::ServerOptions so;
-    so.port = 0;
-    so.web_root = std::string(LTD_SOURCE_DIR) + "/web_static";
-    so.access_log = false;
-    server_ = new ltd::http::Server(so, ctx_->config, ltd::http::build_router(*ctx_));
-    port_ = server_->bind();
-    thread_ = new std::thread([] { server_->run(); });
+    server_ = new ltd::e2e::LoopbackServer(
+        db_.string(),
+        json{{"max_body_bytes", 4 << 20},
+             {"max_page_size", 100},
+             {"max_points", 2000},
+             {"tokens",
+              {{{"name", "analyst"}, {"role", "analyst"}, {"token", kAnalyst}},
+               {{"name", "a"}, {"role", "driver"}, {"driver_id", driver_a_}, {"token", kDriverA}}}}});
+    port_ = server_->port();
   }
   void SetUp() override {
     if (!setup_error_.empty()) GTEST_FAIL() << setup_error_;
   }
   static void TearDownTestSuite() {
-    if (server_) server_->stop();
-    if (thread_) thread_->join();
-    delete thread_;
     delete server_;
-    delete ctx_;
+    server_ = nullptr;
     if (!dir_.empty()) fs::remove_all(dir_);
   }
   static httplib::Result get(const std::string& path, const char* token = kAnalyst) {
@@ -169,9 +157,7 @@ class ApiE2E : public ::testing::Test {
   static inline std::string setup_error_;
   static inline fs::path dir_, db_;
   static inline std::string driver_a_, driver_b_;
-  static inline ltd::http::ApiContext* ctx_ = nullptr;
-  static inline ltd::http::Server* server_ = nullptr;
-  static inline std::thread* thread_ = nullptr;
+  static inline ltd::e2e::LoopbackServer* server_ = nullptr;
   static inline int port_ = 0;
 };
 

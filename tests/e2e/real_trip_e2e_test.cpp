@@ -9,14 +9,12 @@
 #include <unistd.h>
 
 #include <filesystem>
-#include <thread>
 
 #include "ingest/ingest_files.h"
-#include "service/http/context.h"
-#include "service/http/server.h"
 #include "service/store/scoring_batch.h"
 #include "service/store/store.h"
 #include "tests/analysis/real_lkj.h"
+#include "tests/e2e/loopback_server.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -40,24 +38,12 @@ class RealTripE2E : public ::testing::Test {
       b.engine_version = "test";
       summary_ = ltd::store::run_batch(s, b);
     }
-    ctx_ = new ltd::http::ApiContext();
-    ctx_->db_path = db;
-    ctx_->version = "test";
-    ctx_->config = ltd::http::ServerConfig::from_json(json{{"anonymous_role", "analyst"}});
-    ltd::http::ServerOptions so;
-    so.port = 0;
-    so.web_root = std::string(LTD_SOURCE_DIR) + "/web_static";
-    so.access_log = false;
-    server_ = new ltd::http::Server(so, ctx_->config, ltd::http::build_router(*ctx_));
-    port_ = server_->bind();
-    thread_ = new std::thread([] { server_->run(); });
+    server_ = new ltd::e2e::LoopbackServer(db, json{{"anonymous_role", "analyst"}});
+    port_ = server_->port();
   }
   static void TearDownTestSuite() {
-    if (server_) server_->stop();
-    if (thread_) thread_->join();
-    delete thread_;
     delete server_;
-    delete ctx_;
+    server_ = nullptr;
     if (!dir_.empty()) fs::remove_all(dir_);
   }
   void SetUp() override { LTD_REQUIRE_REAL_TRIP(); }
@@ -75,9 +61,7 @@ class RealTripE2E : public ::testing::Test {
   static inline fs::path dir_;
   static inline std::int64_t trip_id_ = 0;
   static inline ltd::store::BatchSummary summary_;
-  static inline ltd::http::ApiContext* ctx_ = nullptr;
-  static inline ltd::http::Server* server_ = nullptr;
-  static inline std::thread* thread_ = nullptr;
+  static inline ltd::e2e::LoopbackServer* server_ = nullptr;
   static inline int port_ = 0;
 };
 
@@ -96,7 +80,9 @@ TEST_F(RealTripE2E, ScoredWithoutALineProfile) {
 TEST_F(RealTripE2E, DetailSaysWhyThereAreNoForces) {
   const json t = get_json(trip_path());
   // The route: the header's once parsed, the rows' 交路id until then (in the reason).
-  if (!t["trip"]["route"].is_null()) EXPECT_EQ(t["trip"]["route"], "5");
+  if (!t["trip"]["route"].is_null()) {
+    EXPECT_EQ(t["trip"]["route"], "5");
+  }
   const json& a = t["analysis"];
   EXPECT_EQ(a["status"], "ok");
   EXPECT_TRUE(a["line"].is_null());
