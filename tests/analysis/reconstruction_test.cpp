@@ -357,7 +357,9 @@ TEST(Reconstruction, WholeTripAnalysis) {
   in.train = &setup;
   in.planned_running_time_s["T:2.000-8.000"] = 400;
   const auto a = analyze_trip(in);
-  EXPECT_EQ(a.train_class, "4000t");
+  // 4,150 t without 辆数: below the LKJ's 5,500 t heavy-haul split.
+  EXPECT_EQ(a.train_class, "ordinary_freight/4000t");
+  EXPECT_EQ(a.train.kind, TrainKind::OrdinaryFreight);
   ASSERT_EQ(a.scenes.size(), 1u);
   const auto& sc = a.scenes[0];
   EXPECT_EQ(sc.scene.id, "T:2.000-8.000");
