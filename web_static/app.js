@@ -638,7 +638,7 @@ async function pageTrip(id, mount) {
     facts, chartsSection, forcesSection, tripCyclesSection, testsSection, sceneSections, violSection);
   if (!ok) return;
 
-  if (hasSeries) tripCharts(S, scenes, chartEls);
+  if (hasSeries) tripCharts(S, scenes, chartEls, noForces && !an.line);
   forceScenes.forEach((fs, i) => {
     const data = (fs.coupler_force_kn || []).map((v) => ({ value: v, itemStyle: { color: isNum(v) && v < 0 ? '#dc2626' : '#2563eb' } }));
     makeChart(forceEls[i], `forces_${i}`, {
@@ -653,35 +653,39 @@ async function pageTrip(id, mount) {
   });
 }
 
-function tripCharts(S, scenes, els) {
-  const x = S.km_post_m.map((m) => (isNum(m) ? m / 1000 : null));
+// byTime: x = trip time in minutes (a trip without a line profile: its km
+// posts jump where the record changes line, and there are no scenes to place).
+function tripCharts(S, scenes, els, byTime = false) {
+  const xOf = (kmPostM, tS) => (byTime ? (isNum(tS) ? tS / 60 : null) : (isNum(kmPostM) ? kmPostM / 1000 : null));
+  const x = S.km_post_m.map((m, i) => xOf(m, S.t_s && S.t_s[i]));
+  const axisName = byTime ? t('axis_time_min') : t('axis_km');
   const pairs = (arr) => (Array.isArray(arr) ? x.map((k, i) => [k, isNum(arr[i]) ? arr[i] : null]) : []);
   const line = (name, arr, color, extra = {}) => ({ name, type: 'line', data: pairs(arr), showSymbol: false, connectNulls: false, lineStyle: { width: 1.6 }, itemStyle: { color }, emphasis: { disabled: true }, ...extra });
   const markers = S.markers || [];
   const kmFmt = (v) => num(v, 1);
   const narrow = els.speed.clientWidth < 520;
-  const xAxis = { type: 'value', name: t('axis_km'), nameLocation: 'middle', nameGap: 28, scale: true, splitNumber: narrow ? 4 : 8, axisLabel: { formatter: kmFmt, hideOverlap: true } };
+  const xAxis = { type: 'value', name: axisName, nameLocation: 'middle', nameGap: 28, scale: true, splitNumber: narrow ? 4 : 8, axisLabel: { formatter: kmFmt, hideOverlap: true } };
   const zoom = [{ type: 'inside', xAxisIndex: 0, filterMode: 'none' }];
-  const areas = scenes.filter((s) => isNum(s.from_km_post_m) && isNum(s.to_km_post_m)).map((s) => [
+  const areas = byTime ? [] : scenes.filter((s) => isNum(s.from_km_post_m) && isNum(s.to_km_post_m)).map((s) => [
     { xAxis: s.from_km_post_m / 1000, name: t('scene_boundary', { scene: s.scene_id }) }, { xAxis: s.to_km_post_m / 1000 }]);
   const markArea = { silent: true, itemStyle: { color: 'rgba(148,163,184,0.15)' }, label: { show: true, position: 'insideBottom', color: '#64748b', fontSize: 10 }, data: areas };
   const vlines = (kinds) => ({
     silent: true, symbol: 'none', animation: false,
     label: { show: true, formatter: (p) => p.name, position: 'end', fontSize: 10 },
-    data: markers.filter((m) => kinds.includes(m.kind) && isNum(m.km_post_m)).map((m) => ({
-      xAxis: m.km_post_m / 1000, name: m.kind === 'C1' ? 'C′' : m.kind === 'C2' ? 'C″' : m.kind,
+    data: markers.filter((m) => kinds.includes(m.kind) && isNum(xOf(m.km_post_m, m.t_s))).map((m) => ({
+      xAxis: xOf(m.km_post_m, m.t_s), name: m.kind === 'C1' ? 'C′' : m.kind === 'C2' ? 'C″' : m.kind,
       lineStyle: { color: KIND_COLOR[m.kind] || '#475569', type: 'dashed', width: 1 } })),
   });
   const tooltip = { trigger: 'axis', confine: true, axisPointer: { type: 'line' },
     formatter: (ps) => {
       if (!ps.length) return '';
-      const head = `${t('axis_km')}: ${num(ps[0].value[0], 3)}`;
+      const head = `${axisName}: ${num(ps[0].value[0], byTime ? 1 : 3)}`;
       return [head, ...ps.filter((p) => p.value[1] != null).map((p) => `${p.marker}${p.seriesName}: ${num(p.value[1], 1)}`)].join('<br>');
     } };
   const common = { tooltip, dataZoom: zoom, grid: { left: 56, right: 56, top: 60, bottom: 44 } };
 
-  const pins = markers.filter((m) => isNum(m.km_post_m) && isNum(m.speed_kmh)).map((m) => ({
-    name: `${m.kind}${m.cycle ?? ''}`, coord: [m.km_post_m / 1000, m.speed_kmh], value: m.kind === 'C1' ? 'C′' : m.kind === 'C2' ? 'C″' : m.kind,
+  const pins = markers.filter((m) => isNum(xOf(m.km_post_m, m.t_s)) && isNum(m.speed_kmh)).map((m) => ({
+    name: `${m.kind}${m.cycle ?? ''}`, coord: [xOf(m.km_post_m, m.t_s), m.speed_kmh], value: m.kind === 'C1' ? 'C′' : m.kind === 'C2' ? 'C″' : m.kind,
     symbol: ['B', 'C', 'D'].includes(m.kind) ? 'pin' : 'circle', symbolSize: ['B', 'C', 'D'].includes(m.kind) ? 30 : 9,
     itemStyle: { color: KIND_COLOR[m.kind] || '#475569' },
     label: { show: ['B', 'C', 'D'].includes(m.kind), fontSize: 10, color: '#fff' },
