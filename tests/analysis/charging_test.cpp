@@ -29,6 +29,15 @@ void set(TripScript& k, double eq, double pipe, const char* event = "管压变�
   k.row(event);
 }
 
+// The pipe recharged from `from` in `step` kPa rows `dt` s apart while the
+// eq-res stays at `eq`, up to at most 580 kPa (its last step not written).
+void recharge_pipe(TripScript& k, double eq, double from, double step, double dt) {
+  for (double pipe = from; pipe <= 580.0; pipe += step) {
+    k.advance(dt);
+    set(k, eq, pipe);
+  }
+}
+
 // A record that opens on an empty pipe: eq-res 0 -> 580 in 40 kPa rows 1 s apart
 // (the last 20 kPa is never written, as in the real export), the pipe lagging
 // to 600 over minutes; then a standstill test 580 -> 500 held 90 s, recharge,
@@ -44,10 +53,9 @@ TripScript charging_start_trip() {
     set(k, std::min(p, 580.0), std::max(0.0, p - 300), "均缸压力变化");
   }
   set(k, 580, 300);
-  for (double pipe = 320; pipe <= 600; pipe += 20) {
-    k.advance(12.0);
-    set(k, 580, pipe);
-  }
+  recharge_pipe(k, 580, 320, 20, 12.0);
+  k.advance(12.0);
+  set(k, 580, 600);
   k.advance(120.0);
   // Standstill test: 580 -> 540 -> 500, held 90 s, released.
   set(k, 540, 530, "均缸压力变化");
@@ -128,10 +136,7 @@ TEST(Charging, RechargeAfterAnEmergencyIsNoApplication) {
     set(k, p, std::max(0.0, p - 400), "均缸压力变化");
     k.advance(1.0);
   }
-  for (double pipe = 240; pipe <= 580; pipe += 40) {
-    k.advance(10.0);
-    set(k, 600, std::min(pipe, 580.0));
-  }
+  recharge_pipe(k, 600, 240, 40, 10.0);
   k.advance(60.0);
   set(k, 600, 600);
   k.advance(30.0);
@@ -164,10 +169,7 @@ TEST(Charging, PipeOnlyRecordRechargedToAPlateauEndsTheEmergency) {
   k.advance_to_speed(0, -1.0);
   set(k, 600, 0);
   k.advance(120.0);
-  for (double pipe = 100; pipe <= 580; pipe += 40) {
-    k.advance(8.0);
-    set(k, 600, std::min(pipe, 580.0));
-  }
+  recharge_pipe(k, 600, 100, 40, 8.0);
   k.advance(200.0);
   set(k, 600, 540);
   k.advance(2.0);
