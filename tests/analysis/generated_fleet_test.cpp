@@ -6,8 +6,7 @@
 // By default the suite generates 3 trips. LTD_ANALYSIS_FLEET=DIR runs the same
 // checks on every export of an existing `ltdscore generate --out DIR` fleet
 // instead (opt-in, e.g. the 200-trip benchmark fleet: ~4 min on one core):
-//   LTD_ANALYSIS_FLEET=/tmp/f200 ./build/tests/ltd_analysis_tests \
-//       --gtest_filter='GeneratedFleet.*'
+//   LTD_ANALYSIS_FLEET=/tmp/f200 ./build/tests/ltd_analysis_tests --gtest_filter='GeneratedFleet.*'
 #include <gtest/gtest.h>
 
 #include <algorithm>
