@@ -250,6 +250,26 @@ struct KmUnitRedo {
   std::string unit;
 };
 
+// The file is another copy of a stored trip (docs/store.md "Trip identity"): the
+// caller rolls back and reports it as a duplicate of that trip.
+struct SameTrip {
+  std::int64_t trip_id, file_id, rows;
+};
+
+std::optional<SameTrip> stored_same_trip(store::Connection& db, std::int64_t start_ms,
+                                         std::int64_t end_ms, const TripHeader& h) {
+  store::Statement st = db.prepare(
+      "SELECT id, file_id, row_count FROM trips WHERE start_ms = ?1 "
+      "AND abs(end_ms - ?2) <= ?3 "
+      "AND (train_number IS NULL OR ?4 IS NULL OR train_number = ?4) "
+      "AND (driver_id IS NULL OR ?5 IS NULL OR driver_id = ?5) "
+      "AND (loco_number IS NULL OR ?6 IS NULL OR loco_number = ?6) ORDER BY id LIMIT 1");
+  st.bind(1, start_ms).bind(2, end_ms).bind(3, kSameTripEndToleranceMs);
+  st.bind(4, h.train_number).bind(5, h.driver_id).bind(6, h.loco_number);
+  if (!st.step()) return std::nullopt;
+  return SameTrip{st.int64(0), st.int64(1), st.int64(2)};
+}
+
 // Streams parsed rows into the store inside the caller's transaction:
 //   begin: the trip id (max + 1; the files and trips rows go in at the end, when
 //          the km unit, start/end and row count are known), the prepared
@@ -331,10 +351,11 @@ class StoreSink final : public RowSink {
     fill_ = 0;
     if (rows_ == 0) throw ParseError(name_, 1, 1, "", "file has no record rows");
     if (guessed_ && km_unit_ != f.km_unit) throw KmUnitRedo{f.km_unit};
+    if (auto same = stored_same_trip(db_, start_ms_, end_ms_, f.header)) throw *same;
     try {
       store::Statement st = db_.prepare(kInsertFile);
       st.bind(1, sha_).bind(2, base_name(name_)).bind(3, size_).bind(4, f.encoding);
-      st.bind(5, std::string_view(&f.separator, 1))
+      st.bind(5, f.separator ? std::string_view(&f.separator, 1) : std::string_view(""))
           .bind(6, f.km_unit)
           .bind(7, columns_json(f.columns));
       st.run();
@@ -521,11 +542,26 @@ std::optional<Existing> duplicate_of(store::Connection& db, const std::string& s
     r->path = name;
     r->sha256 = sha;
     r->status = IngestStatus::kDuplicate;
+    r->duplicate_of = "file";
     r->file_id = e->file_id;
     r->trip_id = e->trip_id;
     r->rows = e->rows;
   }
   return e;
+}
+
+IngestResult same_trip_result(const std::string& name, const std::string& sha,
+                              const SameTrip& same, const std::string& format) {
+  IngestResult r;
+  r.path = name;
+  r.sha256 = sha;
+  r.status = IngestStatus::kDuplicate;
+  r.duplicate_of = "trip";
+  r.trip_id = same.trip_id;
+  r.file_id = same.file_id;
+  r.rows = same.rows;
+  r.format = format;
+  return r;
 }
 
 }  // namespace
@@ -553,6 +589,7 @@ IngestResult store_parsed(store::Store& store, const ParsedFile& f, const std::s
   // Re-check under the write lock: another process may have ingested it.
   if (duplicate_of(db, sha, name, &r)) return r;  // rollback of an empty transaction
   StoreSink sink(db, name, sha, size, /*rows_in_metres=*/true);
+  if (f.encoding == "lkj-binary") r.format = "lkj-binary";
   sink.begin(f);
   std::vector<std::pair<std::string_view, std::string_view>> extra;
   for (const RecordRow& row : f.rows) {
@@ -589,9 +626,15 @@ IngestResult store_parsed(store::Store& store, const ParsedFile& f, const std::s
     v.stable = true;  // `f` outlives the sink
     sink.row(v);
   }
-  sink.end(f);
+  try {
+    sink.end(f);
+  } catch (const SameTrip& same) {
+    return same_trip_result(name, sha, same, r.format);  // rolled back
+  }
   tx.commit();
-  return sink.result();
+  IngestResult done = sink.result();
+  done.format = r.format;
+  return done;
 }
 
 IngestResult ingest_bytes(store::Store& store, std::string_view bytes, const std::string& name,
@@ -603,6 +646,9 @@ IngestResult ingest_bytes(store::Store& store, std::string_view bytes, const std
   r.sha256 = store::sha256_hex(bytes);
   g_timings.hash_s = seconds_since(t0);
   store::Connection& db = store.db();
+  // A binary record is known by its magic, whatever the file is called.
+  const bool binary = is_lkj_binary(bytes);
+  if (binary) r.format = "lkj-binary";
   if (duplicate_of(db, r.sha256, name, &r)) return r;
   ParseOptions po;
   po.encoding = options.encoding;
@@ -617,24 +663,40 @@ IngestResult ingest_bytes(store::Store& store, std::string_view bytes, const std
       ForeignKeysOff fk_off(db);  // outlives the transaction
       store::Transaction tx(db);
       IngestResult dup;
-      if (duplicate_of(db, r.sha256, name, &dup)) return dup;
+      if (duplicate_of(db, r.sha256, name, &dup)) {
+        dup.format = r.format;
+        return dup;
+      }
       StoreSink sink(db, name, r.sha256, static_cast<std::int64_t>(bytes.size()),
                      /*rows_in_metres=*/false);
       auto t1 = Clock::now();
-      parse_lkj_stream(bytes, po, sink);
+      if (binary) {
+        r.binary.emplace();
+        decode_lkj_binary_stream(bytes, po, sink, &*r.binary);
+      } else {
+        parse_lkj_stream(bytes, po, sink);
+      }
       const double streamed = seconds_since(t1);
       g_timings.insert_s = sink.insert_s();
       g_timings.parse_s = streamed - sink.insert_s();
       auto t2 = Clock::now();
       tx.commit();
       g_timings.commit_s = seconds_since(t2);
-      return sink.result();
+      IngestResult done = sink.result();
+      done.format = r.format;
+      done.binary = r.binary;
+      return done;
+    } catch (const SameTrip& same) {
+      IngestResult dup = same_trip_result(name, r.sha256, same, r.format);
+      dup.binary = r.binary;
+      return dup;
     } catch (const KmUnitRedo& redo) {
       if (attempt > 0) throw std::logic_error("ingest: km unit undecided after a forced parse");
       po.km_unit = redo.unit;  // rolled back; parse again with the decided unit
     } catch (const ParseError& e) {
       r.status = IngestStatus::kRejected;
       r.error = e.what();
+      r.binary.reset();  // nothing of it was stored
       return r;
     }
   }

@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ingest/lkj_binary.h"
 #include "ingest/lkj_record.h"
 #include "service/store/store.h"
 
@@ -33,7 +34,12 @@ struct IngestResult {
   std::optional<std::int64_t> file_id;  // set when ingested or duplicate
   std::optional<std::int64_t> trip_id;
   std::int64_t rows = 0;  // records stored for this file (also for a duplicate)
-  std::string error;      // rejected: "file:line:column: reason"
+  std::string error;      // rejected: "file:line:column: reason" (binary: "file: byte N (0x..): reason")
+  // duplicate: "file" (same bytes as an ingested file) or "trip" (another file of
+  // the same trip, docs/store.md "Trip identity"; trip_id / file_id are that trip's).
+  std::string duplicate_of;
+  std::string format = "text";        // "text" | "lkj-binary" (by content, not by name)
+  std::optional<BinaryStats> binary;  // lkj-binary: records, silent and unknown records
 };
 
 // Timings of the last ingest_bytes call on this thread, in seconds (bench).
@@ -60,6 +66,11 @@ IngestResult store_parsed(store::Store& store, const ParsedFile& parsed, const s
 // regular files kept. A given path that does
 // not exist is kept as is (ingest_file reports it rejected).
 std::vector<std::filesystem::path> expand_inputs(const std::vector<std::string>& paths);
+
+// Trip identity (docs/store.md): another file holds the same trip when its trip
+// starts at the same second, ends within this of it, and train number, driver id
+// and locomotive number are equal wherever both files give them.
+inline constexpr std::int64_t kSameTripEndToleranceMs = 60'000;
 
 // Largest allowed backwards step of the clock between consecutive rows.
 inline constexpr std::int64_t kMaxClockBackstepMs = 24LL * 3600 * 1000;

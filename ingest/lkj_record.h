@@ -88,8 +88,15 @@ class ParseError : public std::runtime_error {
  public:
   ParseError(std::string file, std::int64_t line, std::int64_t column, std::string field,
              std::string reason);
+  // A refusal in a binary record (lkj_binary.h): what() is
+  // "file: byte N (0xN): field: reason"; line and column stay 0.
+  struct AtByte {
+    std::int64_t offset;
+  };
+  ParseError(std::string file, AtByte at, std::string field, std::string reason);
   std::string file, field, reason;
   std::int64_t line = 0, column = 0;
+  std::optional<std::int64_t> byte_offset;  // set by the AtByte form
 };
 
 // Parse a whole export held in memory. Pure; throws ParseError.

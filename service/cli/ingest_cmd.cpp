@@ -28,7 +28,8 @@ int run(const Opts& o) {
   io.encoding = o.encoding;
   io.km_unit = o.km_unit;
   nlohmann::json out_files = nlohmann::json::array();
-  std::int64_t n_ing = 0, n_dup = 0, n_rej = 0, rows = 0;
+  std::int64_t n_ing = 0, n_dup = 0, n_rej = 0, rows = 0, n_same_trip = 0, n_binary = 0,
+               n_unknown = 0;
   const bool progress = files.size() > 1 && !o.quiet;
   for (std::size_t i = 0; i < files.size(); ++i) {
     IngestResult r = ingest_file(store, files[i], io);
@@ -39,6 +40,7 @@ int run(const Opts& o) {
         break;
       case IngestStatus::kDuplicate:
         ++n_dup;
+        if (r.duplicate_of == "trip") ++n_same_trip;
         break;
       case IngestStatus::kRejected:
         ++n_rej;
@@ -55,20 +57,53 @@ int run(const Opts& o) {
     f["trip_id"] = r.trip_id ? nlohmann::json(*r.trip_id) : nlohmann::json(nullptr);
     f["error"] = r.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.error);
     if (!r.sha256.empty()) f["sha256"] = r.sha256;
+    f["format"] = r.format;
+    if (!r.duplicate_of.empty()) f["duplicate_of"] = r.duplicate_of;
+    std::string binary_note;
+    if (r.binary && r.status != IngestStatus::kRejected) {
+      const BinaryStats& b = *r.binary;
+      ++n_binary;
+      if (r.status == IngestStatus::kIngested) n_unknown += b.unknown;
+      nlohmann::json types = nlohmann::json::object();
+      for (const auto& [code, count] : b.unknown_types) types[code] = count;
+      f["binary"] = {{"records", b.records},
+                     {"rows", b.rows},
+                     {"silent", b.silent},
+                     {"unknown", b.unknown},
+                     {"unknown_types", types}};
+      binary_note = "\tbinary: " + std::to_string(b.records) + " records, " +
+                    std::to_string(b.silent) + " silent, " + std::to_string(b.unknown) +
+                    " unknown";
+      for (const auto& [code, count] : b.unknown_types)
+        binary_note += " " + code + "x" + std::to_string(count);
+    }
     out_files.push_back(std::move(f));
     if (!o.json && r.status != IngestStatus::kRejected)
       std::cout << to_string(r.status) << "\t" << r.path << "\ttrip " << r.trip_id.value_or(0)
-                << "\t" << r.rows << " rows\n";
+                << "\t" << r.rows << " rows"
+                << (r.duplicate_of == "trip" ? "\tsame trip as trip " +
+                                                   std::to_string(r.trip_id.value_or(0))
+                                             : std::string())
+                << binary_note << "\n";
   }
   if (o.json) {
     nlohmann::json j = {
         {"files", out_files},
         {"totals",
-         {{"ingested", n_ing}, {"duplicate", n_dup}, {"rejected", n_rej}, {"rows", rows}}}};
+         {{"ingested", n_ing},
+          {"duplicate", n_dup},
+          {"duplicate_trip", n_same_trip},
+          {"rejected", n_rej},
+          {"rows", rows},
+          {"binary", n_binary},
+          {"unknown_records", n_unknown}}}};
     std::cout << j.dump() << "\n";
   } else {
-    std::cout << n_ing << " ingested, " << n_dup << " duplicate, " << n_rej << " rejected, " << rows
-              << " rows\n";
+    std::cout << n_ing << " ingested, " << n_dup << " duplicate (" << n_same_trip
+              << " same trip), " << n_rej << " rejected, " << rows << " rows";
+    if (n_binary > 0)
+      std::cout << "; " << n_binary << " binary, " << n_unknown << " unknown records kept";
+    std::cout << "\n";
   }
   return n_rej > 0 ? ltd::cli::kExitPartial : ltd::cli::kExitOk;
 }
@@ -91,7 +126,9 @@ ltd::cli::Command reg{
       app.footer(
           "Each file is one transaction: a rejected file (reported file:line:column: reason on "
           "stderr) writes nothing and the others go on. Re-ingesting identical content is a "
-          "no-op reported as duplicate. Exit 0 all stored, 1 some rejected, 3 store failure.");
+          "no-op reported as duplicate; so is another file of a stored trip (a binary record and "
+          "its text export: same start, end, train, driver). Binary records (magic B0 F0) are "
+          "decoded whatever their name. Exit 0 all stored, 1 some rejected, 3 store failure.");
       return [o]() { return run(*o); };
     }};
 

@@ -35,14 +35,14 @@ TEST(StoreCli, IngestJsonReportAndExitCodes) {
       << j["files"][1]["error"];
   EXPECT_TRUE(j["files"][1]["trip_id"].is_null());
   EXPECT_EQ(j["files"][2]["status"], "ingested");
-  EXPECT_EQ(j["totals"], json::parse(R"({"ingested":2,"duplicate":0,"rejected":1,"rows":110})"));
+  EXPECT_EQ(j["totals"], json::parse(R"({"ingested":2,"duplicate":0,"duplicate_trip":0,"rejected":1,"rows":110,"binary":0,"unknown_records":0})"));
   EXPECT_NE(r.err.find(dir.file("bad.csv") + ":24:14: "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("[3/3]"), std::string::npos) << "progress on stderr: " << r.err;
 
   auto again = run({LTDSCORE_BIN, "ingest", kFix + "trip_utf8.csv", "--db", db, "--json"});
   EXPECT_EQ(again.exit_code, 0);
   EXPECT_EQ(json::parse(again.out)["totals"],
-            json::parse(R"({"ingested":0,"duplicate":1,"rejected":0,"rows":0})"));
+            json::parse(R"({"ingested":0,"duplicate":1,"duplicate_trip":0,"rejected":0,"rows":0,"binary":0,"unknown_records":0})"));
 
   auto trips = run({LTDSCORE_BIN, "trips", "--db", db, "--json"});
   ASSERT_EQ(trips.exit_code, 0) << trips.err;
