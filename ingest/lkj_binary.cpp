@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstring>
 #include <optional>
 #include <string>
 
@@ -23,7 +24,18 @@ constexpr std::size_t kTrailerSize = 2;     // §3: status byte + tag byte
 
 // ---- §4 Field encodings
 
-bool bcd_byte(unsigned char b) { return (b >> 4) < 10 && (b & 15) < 10; }
+// Value of a packed BCD byte (0..99), 0xFF when a nibble is above 9.
+struct BcdTable {
+  std::array<std::uint8_t, 256> v{};
+  constexpr BcdTable() {
+    for (int b = 0; b < 256; ++b)
+      v[static_cast<std::size_t>(b)] =
+          (b >> 4) < 10 && (b & 15) < 10 ? static_cast<std::uint8_t>((b >> 4) * 10 + (b & 15)) : 0xFF;
+  }
+};
+constexpr BcdTable kBcd;
+
+bool bcd_byte(unsigned char b) { return kBcd.v[b] != 0xFF; }
 
 // ---- §5 Record types
 
@@ -135,16 +147,20 @@ static_assert(sorted_by_code(), "kTypes must be sorted by code (binary search)")
 // as two-byte too (every one seen is); 0xDA is the one two-byte lead above 0xBF.
 bool two_byte_lead(unsigned char lead) { return (lead >= 0xA0 && lead <= 0xBF) || lead == 0xDA; }
 
-const RecordType* find_type(std::uint16_t code) {
-  std::size_t lo = 0, hi = std::size(kTypes);
-  while (lo < hi) {
-    const std::size_t mid = (lo + hi) / 2;
-    if (kTypes[mid].code < code)
-      lo = mid + 1;
-    else
-      hi = mid;
+// Code -> index + 1 into kTypes (0: unknown), one lookup per record.
+struct TypeIndex {
+  std::array<std::uint8_t, 65536> at{};
+  TypeIndex() {
+    static_assert(std::size(kTypes) < 255);
+    for (std::size_t i = 0; i < std::size(kTypes); ++i)
+      at[kTypes[i].code] = static_cast<std::uint8_t>(i + 1);
   }
-  return lo < std::size(kTypes) && kTypes[lo].code == code ? &kTypes[lo] : nullptr;
+};
+
+const RecordType* find_type(std::uint16_t code) {
+  static const TypeIndex index;
+  const std::uint8_t i = index.at[code];
+  return i ? &kTypes[i - 1] : nullptr;
 }
 
 std::string code_text(std::uint16_t code, bool two_bytes) {
@@ -153,12 +169,36 @@ std::string code_text(std::uint16_t code, bool two_bytes) {
   return buf;
 }
 
-void append_hex(std::string& out, const unsigned char* p, std::size_t n) {
-  static const char* kDigits = "0123456789ABCDEF";
-  for (std::size_t i = 0; i < n; ++i) {
-    out.push_back(kDigits[p[i] >> 4]);
-    out.push_back(kDigits[p[i] & 15]);
+// The two hex digits of every byte value.
+struct HexPairs {
+  std::array<char, 512> c{};
+  constexpr HexPairs() {
+    const char* d = "0123456789ABCDEF";
+    for (int b = 0; b < 256; ++b) {
+      c[static_cast<std::size_t>(2 * b)] = d[b >> 4];
+      c[static_cast<std::size_t>(2 * b + 1)] = d[b & 15];
+    }
   }
+};
+constexpr HexPairs kHex;
+
+void append_hex(std::string& out, const unsigned char* p, std::size_t n) {
+  const std::size_t o = out.size();
+  out.resize(o + 2 * n);
+  char* w = out.data() + o;
+  for (std::size_t i = 0; i < n; ++i) std::memcpy(w + 2 * i, &kHex.c[2u * p[i]], 2);
+}
+
+// `dst` = the decimal digits of v >= 0 (no allocation once `dst` has room).
+void set_decimal(std::string& dst, std::int64_t v) {
+  char buf[24];
+  std::size_t n = 0;
+  do {
+    buf[n++] = static_cast<char>('0' + v % 10);
+    v /= 10;
+  } while (v > 0);
+  dst.resize(n);
+  for (std::size_t i = 0; i < n; ++i) dst[i] = buf[n - 1 - i];
 }
 
 // §4.5 cab signal aspect, second byte of the two-byte cab field.
@@ -201,10 +241,35 @@ const char* signal_kind(unsigned char b) {
   return nullptr;
 }
 
+// §4.4 the 工况 text of the handle byte and what it says (one table, built once).
+struct HandleTexts {
+  std::array<std::string, 256> text;
+  std::array<HandleState, 256> state;
+  std::array<bool, 256> parsed{};
+  HandleTexts() {
+    for (int b = 0; b < 256; ++b) {
+      std::string s = (b & 0x01) ? "零" : "非";
+      const bool power = (b & 0x10) != 0;
+      if (b & 0x04)
+        s += "后";
+      else if ((b & 0x02) || power)
+        s += "前";
+      if (power) s += (b & 0x08) ? "制" : "牵";
+      if (b == 0x01) s = "零";
+      text[static_cast<std::size_t>(b)] = s;
+      parsed[static_cast<std::size_t>(b)] =
+          parse_handle_state(s, &state[static_cast<std::size_t>(b)]);
+    }
+  }
+};
+const HandleTexts& handle_texts() {
+  static const HandleTexts t;
+  return t;
+}
+
 // The carried state (§6): the last value of every column.
 struct State {
   std::optional<double> km_m, dist_m, speed, limit, pipe, cyl, rpm, er1, er2;
-  std::string cab;
 };
 
 class Decoder {
@@ -232,40 +297,57 @@ class Decoder {
   }
 
   void need(std::size_t offset, std::size_t len, const char* what) {
-    if (offset + len > n_) {
-      fail(offset, what,
-           "truncated: needs " + std::to_string(len) + " bytes, the file has " +
-               std::to_string(n_ > offset ? n_ - offset : 0) + " left");
-    }
+    if (offset + len > n_) [[unlikely]]
+      truncated(offset, len, what);
+  }
+  [[noreturn]] void truncated(std::size_t offset, std::size_t len, const std::string& what) {
+    fail(offset, what,
+         "truncated: needs " + std::to_string(len) + " bytes, the file has " +
+             std::to_string(n_ > offset ? n_ - offset : 0) + " left");
   }
 
   // ---- §4.1 packed BCD: big-endian, two digits a byte.
+  // One table lookup a byte; the digits of a valid byte are at most 99 and an
+  // invalid one reads 0xFF, so one test of the OR of all says whether any is bad.
   std::int64_t bcd(std::size_t offset, std::size_t len, const char* field) {
     need(offset, len, field);
     std::int64_t v = 0;
+    unsigned any = 0;
     for (std::size_t i = 0; i < len; ++i) {
-      const unsigned char b = p_[offset + i];
-      if (!bcd_byte(b)) {
-        char hex[8];
-        std::snprintf(hex, sizeof hex, "%02X", b);
-        fail(offset + i, field, std::string("not packed BCD: byte ") + hex);
-      }
-      v = v * 100 + (b >> 4) * 10 + (b & 15);
+      const unsigned d = kBcd.v[p_[offset + i]];
+      any |= d;
+      v = v * 100 + d;
     }
+    if (any & 0x80) [[unlikely]]
+      not_bcd(offset, len, field);
     return v;
+  }
+  [[noreturn]] void not_bcd(std::size_t offset, std::size_t len, const char* field) {
+    std::size_t i = 0;
+    while (i + 1 < len && bcd_byte(p_[offset + i])) ++i;
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "%02X", p_[offset + i]);
+    fail(offset + i, field, std::string("not packed BCD: byte ") + hex);
   }
 
   // ---- §4.2 time of day HH MM SS.
   std::int64_t time_of_day_ms(std::size_t offset) {
+    need(offset, 3, "time");
+    const int hh = kBcd.v[p_[offset]], mm = kBcd.v[p_[offset + 1]], ss = kBcd.v[p_[offset + 2]];
+    // One test for both: a byte that is no BCD reads as 0xFF, above every bound.
+    if (hh > 23 || mm > 59 || ss > 59) [[unlikely]]
+      bad_time(offset);
+    return ((hh * 60 + mm) * 60 + ss) * 1000LL;
+  }
+  [[noreturn]] void bad_time(std::size_t offset) {
     const std::int64_t h = bcd(offset, 1, "time"), m = bcd(offset + 1, 1, "time"),
                        s = bcd(offset + 2, 1, "time");
-    if (h > 23 || m > 59 || s > 59) {
+    {
       char buf[16];
       std::snprintf(buf, sizeof buf, "%02lld:%02lld:%02lld", static_cast<long long>(h),
                     static_cast<long long>(m), static_cast<long long>(s));
       fail(offset, "time", std::string("not a time of day: ") + buf);
     }
-    return ((h * 60 + m) * 60 + s) * 1000;
   }
 
   // ---- §2 Header
@@ -375,9 +457,20 @@ class Decoder {
     return true;
   }
 
+  // A known record at `at` that the end of the file cuts (a truncated last frame).
+  bool cut_known_frame(std::size_t at) const {
+    if (at >= n_ || p_[at] <= 0x99) return false;
+    const bool two = two_byte_lead(p_[at]);
+    if (two && at + 1 >= n_) return true;
+    const RecordType* t =
+        find_type(two ? static_cast<std::uint16_t>(p_[at] << 8 | p_[at + 1]) : p_[at]);
+    return t && at + t->length + kTrailerSize > n_;
+  }
+
   // §3.4: where frames make sense again after an unknown record at `at`: the first
   // offset from which kResyncFrames known frames follow one another (or reach the
-  // end / the padding). npos when there is none.
+  // end, the padding or a known frame the end cuts, refused next as truncated).
+  // npos when there is none.
   std::size_t resync(std::size_t at) const {
     constexpr int kResyncFrames = 3;
     for (std::size_t j = at + 1; j < n_; ++j) {
@@ -385,7 +478,10 @@ class Decoder {
       int ok = 0;
       while (ok < kResyncFrames) {
         const std::size_t len = known_frame(k);
-        if (len == 0) break;
+        if (len == 0) {
+          if (ok > 0 && cut_known_frame(k)) ok = kResyncFrames;
+          break;
+        }
         k += len;
         ++ok;
         if (padding_from(k)) {
@@ -412,7 +508,8 @@ class Decoder {
         unknown(at, code, two && lead > 0x99);
         continue;
       }
-      need(at, t->length + kTrailerSize, (code_text(code, two) + " record").c_str());
+      if (at + t->length + kTrailerSize > n_)
+        truncated(at, t->length + kTrailerSize, code_text(code, two) + " record");
       record(*t, at, two ? 2 : 1);
       at += t->length + kTrailerSize;
     }
@@ -440,8 +537,8 @@ class Decoder {
     if (!found) stats_->unknown_types.emplace_back(label, 1);
     flush();
     f1_applies_ = false;  // what an unknown record carries is unknown
-    Row& r = open_row(label);
-    r.event_code = coded ? code : p_[at];
+    Row& r = open_row({}, label);
+    r.v.event_code = coded ? code : p_[at];
     // Its time when the bytes after the code read as one; else the time so far.
     const std::size_t w = coded && two ? 2u : 1u;
     if (at + w + 3 <= next) {
@@ -454,7 +551,7 @@ class Decoder {
         if (hh < 24 && mm < 60 && ss < 60) set_time(at + w);
       }
     }
-    r.time_ms = now_ms_;
+    r.v.time_ms = now_ms_;
     carry_into(r, /*km=*/false);
     r.other.clear();
     append_hex(r.other, p_ + at, next - at);
@@ -462,50 +559,67 @@ class Decoder {
   }
 
   // ---- §5 / §6 rows and the carried state
+  // The row being built: its RowView (numbers, and views of static names) and the
+  // storage of the views built at flush() (texts made for this row).
   struct Row {
     bool open = false;
-    std::int64_t line = 0;
-    std::int64_t time_ms = 0;
-    std::string event;
-    std::optional<int> event_code;
-    std::optional<double> km_m, dist_m, speed, limit, pipe, cyl, rpm, er1, er2;
-    std::string cab, signal_id, signal_type, handle, other;
-    std::vector<std::pair<std::string, std::string>> extra;
+    RowView v;
+    std::string event, cab, signal_id, signal_type, other;  // dynamic texts
+    bool dyn_event = false, dyn_cab = false, dyn_type = false;
+    unsigned char handle = 0;
+    bool has_handle = false;
+    // Silent records kept with the row: key and hex in `extra_text`, as spans.
+    std::string extra_text;
+    std::vector<std::array<std::size_t, 4>> extra;  // key pos, len, value pos, len
     bool own_speed = false, own_pipe = false, own_cyl = false;  // carried by the record itself
   };
 
-  Row& open_row(std::string event) {
-    row_.open = true;
-    row_.line = stats_->records;  // §3: the record's ordinal
-    row_.event = std::move(event);
-    row_.event_code.reset();
-    row_.km_m = row_.dist_m = row_.speed = row_.limit = row_.pipe = row_.cyl = row_.rpm =
-        row_.er1 = row_.er2 = std::nullopt;
-    row_.cab.clear();
-    row_.signal_id.clear();
-    row_.signal_type.clear();
-    row_.handle.clear();
-    row_.other.clear();
-    row_.extra.clear();
-    row_.own_speed = row_.own_pipe = row_.own_cyl = false;
+  Row& open_row(std::string_view fixed_event, std::string_view dynamic_event = {}) {
+    Row& r = row_;
+    r.open = true;
+    // What carry_into / the record do not always set (the rest they overwrite).
+    RowView& v = r.v;
+    v.event_code.reset();
+    v.km_post.reset();
+    v.distance_m.reset();
+    v.signal_type = v.cab_signal = v.handle_state = {};
+    v.eq_res_kpa.reset();
+    v.eq_res2_kpa.reset();
+    v.neutral.reset();
+    v.direction.reset();
+    v.mode.reset();
+    v.extra = {};
+    r.v.line = stats_->records;  // §3: the record's ordinal
+    r.v.event_name = fixed_event;
+    r.v.route_id = route_;
+    r.dyn_event = !dynamic_event.empty();
+    if (r.dyn_event) r.event.assign(dynamic_event);
+    r.dyn_cab = r.dyn_type = r.has_handle = false;
+    r.signal_id.clear();
+    r.other.clear();
+    r.extra.clear();
+    r.extra_text.clear();
+    r.own_speed = r.own_pipe = r.own_cyl = false;
     // Silent records met before any row go to the first one.
-    for (auto& e : waiting_extra_) row_.extra.push_back(std::move(e));
-    waiting_extra_.clear();
-    return row_;
+    if (!waiting_extra_.empty()) {
+      for (const auto& [key, hex] : waiting_extra_) add_extra(key, hex);
+      waiting_extra_.clear();
+    }
+    return r;
   }
 
   // The columns every row repeats (§6): speed, limit, pipe, cylinder, rpm, and the
   // km post / distance of records that carry them.
   void carry_into(Row& r, bool km) {
     if (km) {
-      r.km_m = state_.km_m;
-      r.dist_m = state_.dist_m;
+      r.v.km_post = state_.km_m;
+      r.v.distance_m = state_.dist_m;
     }
-    r.speed = state_.speed;
-    r.limit = state_.limit;
-    r.pipe = state_.pipe;
-    r.cyl = state_.cyl;
-    r.rpm = state_.rpm;
+    r.v.speed_kmh = state_.speed;
+    r.v.limit_kmh = state_.limit;
+    r.v.pipe_kpa = state_.pipe;
+    r.v.cylinder_kpa = state_.cyl;
+    r.v.rpm_current = state_.rpm;
   }
 
   void set_time(std::size_t offset) {
@@ -523,50 +637,73 @@ class Decoder {
   void handle_into(Row& r, std::size_t offset) {
     // §4.4: second byte: bit 0 零, bit 1 前, bit 2 后 (inferred), 0x10 牵, 0x18 制.
     need(offset, 2, "工况");
-    const unsigned char b = p_[offset + 1];
-    std::string s = (b & 0x01) ? "零" : "非";
-    const bool power = (b & 0x10) != 0;
-    if (b & 0x04)
-      s += "后";
-    else if ((b & 0x02) || power)
-      s += "前";
-    if (power) s += (b & 0x08) ? "制" : "牵";
-    if (b == 0x01) s = "零";
-    r.handle = s;
+    r.handle = p_[offset + 1];
+    r.has_handle = true;
   }
 
   void cab_into(Row& r, std::size_t offset) {
     need(offset, 2, "信号");
     const char* a = cab_aspect(p_[offset + 1]);
     if (a) {
-      r.cab = a;
+      r.v.cab_signal = a;
     } else {
       r.cab = "0x";
       append_hex(r.cab, p_ + offset, 2);
+      r.dyn_cab = true;
     }
-    state_.cab = r.cab;
   }
 
   void signal_into(Row& r, std::size_t offset) {
-    r.signal_id = std::to_string(bcd(offset, 3, "信号机"));
+    set_decimal(r.signal_id, bcd(offset, 3, "信号机"));
     need(offset + 3, 1, "信号类型");
     const char* k = signal_kind(p_[offset + 3]);
     if (k) {
-      r.signal_type = k;
+      r.v.signal_type = k;
     } else {
       r.signal_type = "0x";
       append_hex(r.signal_type, p_ + offset + 3, 1);
+      r.dyn_type = true;
     }
   }
 
+  void add_extra(std::string_view key, std::string_view hex) {
+    std::string& t = row_.extra_text;
+    const std::size_t k = t.size();
+    t.append(key);
+    const std::size_t h = t.size();
+    t.append(hex);
+    row_.extra.push_back({k, key.size(), h, hex.size()});
+  }
+
+  // A silent record kept as ("0xBA01@offset", hex of the frame) in a row's extra.
   void keep_raw(std::size_t at, std::size_t len, std::uint16_t code, bool two) {
-    std::string key = code_text(code, two) + "@" + std::to_string(at);
-    std::string hex;
-    append_hex(hex, p_ + at, len);
-    if (row_.open)
-      row_.extra.emplace_back(std::move(key), std::move(hex));
-    else
-      waiting_extra_.emplace_back(std::move(key), std::move(hex));
+    static const char* kDigits = "0123456789ABCDEF";
+    char key[32];
+    std::size_t n = 0;
+    key[n++] = '0';
+    key[n++] = 'x';
+    for (int shift = two ? 12 : 4; shift >= 0; shift -= 4) key[n++] = kDigits[(code >> shift) & 15];
+    key[n++] = '@';
+    char digits[24];
+    std::size_t d = 0;
+    std::size_t x = at;
+    do {
+      digits[d++] = static_cast<char>('0' + x % 10);
+      x /= 10;
+    } while (x);
+    while (d) key[n++] = digits[--d];
+    if (row_.open) {
+      std::string& t = row_.extra_text;
+      const std::size_t k = t.size();
+      t.append(key, n);
+      const std::size_t h = t.size();
+      append_hex(t, p_ + at, len);
+      row_.extra.push_back({k, n, h, t.size() - h});
+    } else {
+      std::string hex;
+      append_hex(hex, p_ + at, len);
+      waiting_extra_.emplace_back(std::string(key, n), std::move(hex));
+    }
   }
 
   void record(const RecordType& t, std::size_t at, std::size_t w) {
@@ -593,22 +730,23 @@ class Decoder {
       // §6.1: the snapshot completes the row of the record just before it; the
       // values that record carries itself stay.
       if (row_.open && f1_applies_) {
-        const Row own = row_;
+        const auto speed = row_.v.speed_kmh, limit = row_.v.limit_kmh;
+        const auto pipe = row_.v.pipe_kpa, cyl = row_.v.cylinder_kpa;
         carry_into(row_, false);
-        if (own.own_speed) row_.speed = own.speed, row_.limit = own.limit;
-        if (own.own_pipe) row_.pipe = own.pipe;
-        if (own.own_cyl) row_.cyl = own.cyl;
+        if (row_.own_speed) row_.v.speed_kmh = speed, row_.v.limit_kmh = limit;
+        if (row_.own_pipe) row_.v.pipe_kpa = pipe;
+        if (row_.own_cyl) row_.v.cylinder_kpa = cyl;
       }
       if (x != 0) keep_raw(at, t.length + kTrailerSize, t.code, false);
       return;
     }
-    const bool after_signal = f1_applies_ && row_.open && row_.event_code == 0xCE;
+    const bool after_signal = f1_applies_ && row_.open && row_.v.event_code == 0xCE;
     f1_applies_ = t.role == Role::kRow;
     if (t.role == Role::kSilent) {
       ++stats_->silent;
       // §5.3 BA02 after a station signal (进站 / 出站 / 进出站): its number.
-      if (t.code == 0xBA02 && after_signal && row_.signal_type != "通过" &&
-          row_.signal_type != "预告") {
+      if (t.code == 0xBA02 && after_signal && row_.v.signal_type != "通过" &&
+          row_.v.signal_type != "预告") {
         row_.other = "id=" + row_.signal_id;
         row_.signal_id = std::to_string(bcd(after_t + 3, 2, "信号机"));
       }
@@ -617,8 +755,8 @@ class Decoder {
     }
     flush();
     Row& r = open_row(t.name);
-    r.event_code = t.code;
-    r.time_ms = now_ms_;
+    r.v.event_code = t.code;
+    r.v.time_ms = now_ms_;
     const bool km = t.layout == Layout::kTkd || t.layout == Layout::kTkdsl;
     auto raw_other = [&](std::size_t from) {
       if (at + t.length > from) append_hex(r.other, p_ + from, at + t.length - from);
@@ -636,8 +774,8 @@ class Decoder {
       case 0xEF:
         state_.er1 = pressure(after_tkd, "均缸1");
         state_.er2 = pressure(after_tkd + 2, "均缸2");
-        r.er1 = state_.er1;
-        r.er2 = state_.er2;
+        r.v.eq_res_kpa = state_.er1;
+        r.v.eq_res2_kpa = state_.er2;
         break;
       case 0xED:  // 定量记录: S L cab H P C E1 E2 X, then 8 bytes
         state_.speed = static_cast<double>(bcd(after_tkd, 2, "速度"));
@@ -648,8 +786,8 @@ class Decoder {
         state_.cyl = pressure(after_tkd + 10, "缸压");
         state_.er1 = pressure(after_tkd + 12, "均缸1");
         state_.er2 = pressure(after_tkd + 14, "均缸2");
-        r.er1 = state_.er1;
-        r.er2 = state_.er2;
+        r.v.eq_res_kpa = state_.er1;
+        r.v.eq_res2_kpa = state_.er2;
         raw_other(after_tkd + 16);
         break;
       case 0xE0:
@@ -665,7 +803,7 @@ class Decoder {
       case 0xCE: {  // the signal passed, the next one, cab signal, 1 byte
         signal_into(r, after_tkdsl);
         const unsigned char kind = p_[after_tkdsl + 3];
-        if (kind == 0x01 || kind == 0x02 || kind == 0x03) r.event = signal_kind(kind);
+        if (kind == 0x01 || kind == 0x02 || kind == 0x03) r.v.event_name = signal_kind(kind);
         cab_into(r, after_tkdsl + 8);
         r.other = "next=" + std::to_string(bcd(after_tkdsl + 4, 3, "next signal"));
         break;
@@ -694,27 +832,27 @@ class Decoder {
         break;
       case 0xCC:
         need(after_tkdsl, 1, "道岔");
-        r.event = p_[after_tkdsl] == 0x01   ? "进站道岔"
+        r.v.event_name = p_[after_tkdsl] == 0x01 ? "进站道岔"
                   : p_[after_tkdsl] == 0x02 ? "出站道岔"
                                             : "道岔";
         break;
       case 0xB753:
         need(after_tkd, 1, "自动分相强断");
-        r.event = p_[after_tkd] == 0x01 ? "自动分相强断开始" : "自动分相强断结束";
+        r.v.event_name = p_[after_tkd] == 0x01 ? "自动分相强断开始" : "自动分相强断结束";
         break;
       case 0xB712:
       case 0xB713:
-        r.other = std::to_string(bcd(after_tkd, 1, "鸣笛"));
+        set_decimal(r.other, bcd(after_tkd, 1, "鸣笛"));
         break;
       case 0xB793:  // the standard pressure
-        r.other = std::to_string(bcd(after_tkdsl, 2, "定压"));
+        set_decimal(r.other, bcd(after_tkdsl, 2, "定压"));
         break;
       case 0xB111:
       case 0xB112:
-        r.other = std::to_string(bcd(after_tkd, 2, "揭示数"));
+        set_decimal(r.other, bcd(after_tkd, 2, "揭示数"));
         break;
       case 0xDA01:
-        r.other = std::to_string(bcd(after_tkd, 3, "线路号"));
+        set_decimal(r.other, bcd(after_tkd, 3, "线路号"));
         break;
       case 0xBE02: {  // the three speed channels
         r.other = std::to_string(bcd(after_t, 2, "速度通道")) + ";" +
@@ -724,10 +862,10 @@ class Decoder {
       }
       case 0xA827:
       case 0xA829:
-        r.other = std::to_string(bcd(after_t, 3, t.name));
+        set_decimal(r.other, bcd(after_t, 3, t.name));
         break;
       case 0xA815:
-        r.other = std::to_string(bcd(after_t, 2, t.name));
+        set_decimal(r.other, bcd(after_t, 2, t.name));
         break;
       case 0xA816: {
         const std::int64_t v = bcd(after_t, 2, t.name);
@@ -735,11 +873,13 @@ class Decoder {
         break;
       }
       case 0xA820:
-        r.other = std::to_string(bcd(after_t + 7, 2, "车次"));
+        set_decimal(r.other, bcd(after_t + 7, 2, "车次"));
         break;
       case 0xBF24:  // LKJ开始: no column values (§6)
         raw_other(after_t);
-        r.time_ms = now_ms_;
+        r.v.speed_kmh = r.v.limit_kmh = r.v.pipe_kpa = r.v.cylinder_kpa = r.v.rpm_current =
+            std::nullopt;
+        r.v.time_ms = now_ms_;
         return;
       default:
         raw_other(t.layout == Layout::kTkdsl ? after_tkdsl
@@ -761,37 +901,28 @@ class Decoder {
   void flush() {
     if (!row_.open) return;
     Row& r = row_;
-    RowView v;
-    v.line = r.line;
-    v.time_ms = r.time_ms;
-    v.event_name = r.event;
-    v.event_code = r.event_code;
-    v.route_id = route_;
-    v.km_post = r.km_m;
-    v.distance_m = r.dist_m;
+    RowView& v = r.v;
+    if (r.dyn_event) v.event_name = r.event;
+    if (r.dyn_cab) v.cab_signal = r.cab;
+    if (r.dyn_type) v.signal_type = r.signal_type;
     v.signal_id = r.signal_id;
-    v.signal_type = r.signal_type;
-    v.cab_signal = r.cab;
-    v.speed_kmh = r.speed;
-    v.limit_kmh = r.limit;
-    v.handle_state = r.handle;
-    if (!r.handle.empty()) {
-      HandleState hs;
-      if (parse_handle_state(r.handle, &hs)) {
-        v.neutral = hs.neutral;
-        v.direction = hs.direction;
-        v.mode = hs.mode;
+    v.other = r.other;
+    if (r.has_handle) {
+      const HandleTexts& h = handle_texts();
+      v.handle_state = h.text[r.handle];
+      if (h.parsed[r.handle]) {
+        v.neutral = h.state[r.handle].neutral;
+        v.direction = h.state[r.handle].direction;
+        v.mode = h.state[r.handle].mode;
       }
     }
-    v.pipe_kpa = r.pipe;
-    v.cylinder_kpa = r.cyl;
-    v.eq_res_kpa = r.er1;
-    v.eq_res2_kpa = r.er2;
-    v.rpm_current = r.rpm;
-    v.other = r.other;
-    extra_views_.clear();
-    for (const auto& [k, x] : r.extra) extra_views_.emplace_back(k, x);
-    v.extra = extra_views_;
+    if (!r.extra.empty()) {
+      extra_views_.clear();
+      const std::string_view t = r.extra_text;
+      for (const auto& e : r.extra)
+        extra_views_.emplace_back(t.substr(e[0], e[1]), t.substr(e[2], e[3]));
+      v.extra = extra_views_;
+    }
     v.stable = false;
     ++stats_->rows;
     sink_.row(v);
