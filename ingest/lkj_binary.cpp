@@ -150,16 +150,16 @@ bool two_byte_lead(unsigned char lead) { return (lead >= 0xA0 && lead <= 0xBF) |
 // Code -> index + 1 into kTypes (0: unknown), one lookup per record.
 struct TypeIndex {
   std::array<std::uint8_t, 65536> at{};
-  TypeIndex() {
+  constexpr TypeIndex() {
     static_assert(std::size(kTypes) < 255);
     for (std::size_t i = 0; i < std::size(kTypes); ++i)
       at[kTypes[i].code] = static_cast<std::uint8_t>(i + 1);
   }
 };
+constexpr TypeIndex kTypeIndex;  // built at compile time (64 KiB, read-only data)
 
 const RecordType* find_type(std::uint16_t code) {
-  static const TypeIndex index;
-  const std::uint8_t i = index.at[code];
+  const std::uint8_t i = kTypeIndex.at[code];
   return i ? &kTypes[i - 1] : nullptr;
 }
 
@@ -189,16 +189,21 @@ void append_hex(std::string& out, const unsigned char* p, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) std::memcpy(w + 2 * i, &kHex.c[2u * p[i]], 2);
 }
 
-// `dst` = the decimal digits of v >= 0 (no allocation once `dst` has room).
-void set_decimal(std::string& dst, std::int64_t v) {
+// Appends the decimal digits of v >= 0 (no allocation once `dst` has room).
+void append_decimal(std::string& dst, std::int64_t v) {
   char buf[24];
   std::size_t n = 0;
   do {
     buf[n++] = static_cast<char>('0' + v % 10);
     v /= 10;
   } while (v > 0);
-  dst.resize(n);
-  for (std::size_t i = 0; i < n; ++i) dst[i] = buf[n - 1 - i];
+  const std::size_t o = dst.size();
+  dst.resize(o + n);
+  for (std::size_t i = 0; i < n; ++i) dst[o + i] = buf[n - 1 - i];
+}
+void set_decimal(std::string& dst, std::int64_t v) {
+  dst.clear();
+  append_decimal(dst, v);
 }
 
 // §4.5 cab signal aspect, second byte of the two-byte cab field.
@@ -322,6 +327,23 @@ class Decoder {
       not_bcd(offset, len, field);
     return v;
   }
+  // The same with the length fixed at compile time (unrolled): the fields of every
+  // record.
+  template <std::size_t N>
+  std::int64_t bcdn(std::size_t offset, const char* field) {
+    need(offset, N, field);
+    const unsigned char* q = p_ + offset;
+    std::int64_t v = 0;
+    unsigned any = 0;
+    for (std::size_t i = 0; i < N; ++i) {
+      const unsigned d = kBcd.v[q[i]];
+      any |= d;
+      v = v * 100 + d;
+    }
+    if (any & 0x80) [[unlikely]]
+      not_bcd(offset, N, field);
+    return v;
+  }
   [[noreturn]] void not_bcd(std::size_t offset, std::size_t len, const char* field) {
     std::size_t i = 0;
     while (i + 1 < len && bcd_byte(p_[offset + i])) ++i;
@@ -331,7 +353,7 @@ class Decoder {
   }
 
   // ---- §4.2 time of day HH MM SS.
-  std::int64_t time_of_day_ms(std::size_t offset) {
+  [[gnu::always_inline]] std::int64_t time_of_day_ms(std::size_t offset) {
     need(offset, 3, "time");
     const int hh = kBcd.v[p_[offset]], mm = kBcd.v[p_[offset + 1]], ss = kBcd.v[p_[offset + 2]];
     // One test for both: a byte that is no BCD reads as 0xFF, above every bound.
@@ -622,7 +644,7 @@ class Decoder {
     r.v.rpm_current = state_.rpm;
   }
 
-  void set_time(std::size_t offset) {
+  [[gnu::always_inline]] void set_time(std::size_t offset) {
     const std::int64_t tod = time_of_day_ms(offset);
     // §7: a clock more than half a day behind the previous record is the next day.
     if (tod < prev_tod_ - kHalfDayMs) ++day_;
@@ -631,7 +653,7 @@ class Decoder {
   }
 
   double pressure(std::size_t offset, const char* field) {
-    return static_cast<double>(bcd(offset, 2, field));
+    return static_cast<double>(bcdn<2>(offset, field));
   }
 
   void handle_into(Row& r, std::size_t offset) {
@@ -654,7 +676,7 @@ class Decoder {
   }
 
   void signal_into(Row& r, std::size_t offset) {
-    set_decimal(r.signal_id, bcd(offset, 3, "信号机"));
+    set_decimal(r.signal_id, bcdn<3>(offset, "信号机"));
     need(offset + 3, 1, "信号类型");
     const char* k = signal_kind(p_[offset + 3]);
     if (k) {
@@ -713,20 +735,20 @@ class Decoder {
     const std::size_t after_t = b + 3, after_tkd = b + 10, after_tkdsl = b + 14;
     if (t.layout == Layout::kTkd || t.layout == Layout::kTkdsl) {
       // §4.3 km post (4 bytes, metres) and distance to the next signal (3 bytes, m).
-      state_.km_m = static_cast<double>(bcd(b + 3, 4, "公里标"));
-      state_.dist_m = static_cast<double>(bcd(b + 7, 3, "距离"));
+      state_.km_m = static_cast<double>(bcdn<4>(b + 3, "公里标"));
+      state_.dist_m = static_cast<double>(bcdn<3>(b + 7, "距离"));
     }
     if (t.layout == Layout::kTkdsl) {
-      state_.speed = static_cast<double>(bcd(b + 10, 2, "速度"));
-      state_.limit = static_cast<double>(bcd(b + 12, 2, "限速"));
+      state_.speed = static_cast<double>(bcdn<2>(b + 10, "速度"));
+      state_.limit = static_cast<double>(bcdn<2>(b + 12, "限速"));
     }
     if (t.role == Role::kState) {  // F1 (§6.1): S L P C R X
-      state_.speed = static_cast<double>(bcd(b, 2, "速度"));
-      state_.limit = static_cast<double>(bcd(b + 2, 2, "限速"));
+      state_.speed = static_cast<double>(bcdn<2>(b, "速度"));
+      state_.limit = static_cast<double>(bcdn<2>(b + 2, "限速"));
       state_.pipe = pressure(b + 4, "管压");
       state_.cyl = pressure(b + 6, "缸压");
-      state_.rpm = static_cast<double>(bcd(b + 8, 2, "转速/电流"));
-      const std::int64_t x = bcd(b + 10, 2, "F1 last field");
+      state_.rpm = static_cast<double>(bcdn<2>(b + 8, "转速/电流"));
+      const std::int64_t x = bcdn<2>(b + 10, "F1 last field");
       // §6.1: the snapshot completes the row of the record just before it; the
       // values that record carries itself stay.
       if (row_.open && f1_applies_) {
@@ -748,7 +770,7 @@ class Decoder {
       if (t.code == 0xBA02 && after_signal && row_.v.signal_type != "通过" &&
           row_.v.signal_type != "预告") {
         row_.other = "id=" + row_.signal_id;
-        row_.signal_id = std::to_string(bcd(after_t + 3, 2, "信号机"));
+        row_.signal_id = std::to_string(bcdn<2>(after_t + 3, "信号机"));
       }
       keep_raw(at, t.length + kTrailerSize, t.code, two);
       return;
@@ -778,8 +800,8 @@ class Decoder {
         r.v.eq_res2_kpa = state_.er2;
         break;
       case 0xED:  // 定量记录: S L cab H P C E1 E2 X, then 8 bytes
-        state_.speed = static_cast<double>(bcd(after_tkd, 2, "速度"));
-        state_.limit = static_cast<double>(bcd(after_tkd + 2, 2, "限速"));
+        state_.speed = static_cast<double>(bcdn<2>(after_tkd, "速度"));
+        state_.limit = static_cast<double>(bcdn<2>(after_tkd + 2, "限速"));
         cab_into(r, after_tkd + 4);
         handle_into(r, after_tkd + 6);
         state_.pipe = pressure(after_tkd + 8, "管压");
@@ -805,7 +827,8 @@ class Decoder {
         const unsigned char kind = p_[after_tkdsl + 3];
         if (kind == 0x01 || kind == 0x02 || kind == 0x03) r.v.event_name = signal_kind(kind);
         cab_into(r, after_tkdsl + 8);
-        r.other = "next=" + std::to_string(bcd(after_tkdsl + 4, 3, "next signal"));
+        r.other.assign("next=");
+        append_decimal(r.other, bcdn<3>(after_tkdsl + 4, "next signal"));
         break;
       }
       case 0xD0:  // 停车: signal, cab signal, pipe, cylinder (no speed field)
@@ -842,38 +865,38 @@ class Decoder {
         break;
       case 0xB712:
       case 0xB713:
-        set_decimal(r.other, bcd(after_tkd, 1, "鸣笛"));
+        set_decimal(r.other, bcdn<1>(after_tkd, "鸣笛"));
         break;
       case 0xB793:  // the standard pressure
-        set_decimal(r.other, bcd(after_tkdsl, 2, "定压"));
+        set_decimal(r.other, bcdn<2>(after_tkdsl, "定压"));
         break;
       case 0xB111:
       case 0xB112:
-        set_decimal(r.other, bcd(after_tkd, 2, "揭示数"));
+        set_decimal(r.other, bcdn<2>(after_tkd, "揭示数"));
         break;
       case 0xDA01:
-        set_decimal(r.other, bcd(after_tkd, 3, "线路号"));
+        set_decimal(r.other, bcdn<3>(after_tkd, "线路号"));
         break;
       case 0xBE02: {  // the three speed channels
-        r.other = std::to_string(bcd(after_t, 2, "速度通道")) + ";" +
-                  std::to_string(bcd(after_t + 2, 2, "速度通道")) + ";" +
-                  std::to_string(bcd(after_t + 4, 2, "速度通道"));
+        r.other = std::to_string(bcdn<2>(after_t, "速度通道")) + ";" +
+                  std::to_string(bcdn<2>(after_t + 2, "速度通道")) + ";" +
+                  std::to_string(bcdn<2>(after_t + 4, "速度通道"));
         break;
       }
       case 0xA827:
       case 0xA829:
-        set_decimal(r.other, bcd(after_t, 3, t.name));
+        set_decimal(r.other, bcdn<3>(after_t, t.name));
         break;
       case 0xA815:
-        set_decimal(r.other, bcd(after_t, 2, t.name));
+        set_decimal(r.other, bcdn<2>(after_t, t.name));
         break;
       case 0xA816: {
-        const std::int64_t v = bcd(after_t, 2, t.name);
+        const std::int64_t v = bcdn<2>(after_t, t.name);
         r.other = std::to_string(v / 10) + "." + std::to_string(v % 10);
         break;
       }
       case 0xA820:
-        set_decimal(r.other, bcd(after_t + 7, 2, "车次"));
+        set_decimal(r.other, bcdn<2>(after_t + 7, "车次"));
         break;
       case 0xBF24:  // LKJ开始: no column values (§6)
         raw_other(after_t);
