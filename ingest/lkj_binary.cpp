@@ -189,17 +189,34 @@ void append_hex(std::string& out, const unsigned char* p, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) std::memcpy(w + 2 * i, &kHex.c[2u * p[i]], 2);
 }
 
+// Writes the decimal digits of v (two a step) to `out`; returns how many.
+std::size_t decimal_digits(std::uint64_t v, char* out) {
+  static constexpr char kPairs[] =
+      "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+      "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+      "8081828384858687888990919293949596979899";
+  char buf[24];
+  std::size_t n = sizeof buf;
+  while (v >= 100) {
+    n -= 2;
+    std::memcpy(buf + n, kPairs + 2 * (v % 100), 2);
+    v /= 100;
+  }
+  if (v >= 10) {
+    n -= 2;
+    std::memcpy(buf + n, kPairs + 2 * v, 2);
+  } else {
+    buf[--n] = static_cast<char>('0' + v);
+  }
+  std::memcpy(out, buf + n, sizeof buf - n);
+  return sizeof buf - n;
+}
+
 // Appends the decimal digits of v >= 0 (no allocation once `dst` has room).
 void append_decimal(std::string& dst, std::int64_t v) {
   char buf[24];
-  std::size_t n = 0;
-  do {
-    buf[n++] = static_cast<char>('0' + v % 10);
-    v /= 10;
-  } while (v > 0);
-  const std::size_t o = dst.size();
-  dst.resize(o + n);
-  for (std::size_t i = 0; i < n; ++i) dst[o + i] = buf[n - 1 - i];
+  const std::size_t n = decimal_digits(static_cast<std::uint64_t>(v), buf);
+  dst.append(buf, n);
 }
 void set_decimal(std::string& dst, std::int64_t v) {
   dst.clear();
@@ -301,7 +318,7 @@ class Decoder {
     throw ParseError(file_, ParseError::AtByte{static_cast<std::int64_t>(offset)}, field, why);
   }
 
-  void need(std::size_t offset, std::size_t len, const char* what) {
+  [[gnu::always_inline]] void need(std::size_t offset, std::size_t len, const char* what) {
     if (offset + len > n_) [[unlikely]]
       truncated(offset, len, what);
   }
@@ -327,14 +344,15 @@ class Decoder {
       not_bcd(offset, len, field);
     return v;
   }
-  // The same with the length fixed at compile time (unrolled): the fields of every
-  // record.
+  // The same with the length fixed at compile time (unrolled), for the fields of a
+  // record: read_frames has checked that the whole frame is in the file, and every
+  // field of §5.2 lies inside its record (BinaryRecord.EveryTypeReadsOnlyItsOwnBytes).
   template <std::size_t N>
-  std::int64_t bcdn(std::size_t offset, const char* field) {
-    need(offset, N, field);
+  [[gnu::always_inline]] std::int64_t bcdn(std::size_t offset, const char* field) {
     const unsigned char* q = p_ + offset;
     std::int64_t v = 0;
     unsigned any = 0;
+#pragma GCC unroll 4
     for (std::size_t i = 0; i < N; ++i) {
       const unsigned d = kBcd.v[q[i]];
       any |= d;
@@ -519,8 +537,10 @@ class Decoder {
   void read_frames() {
     std::size_t at = kFirstFrame;
     if (padding_from(at)) fail(at, "record", "the file holds no records");
-    while (!padding_from(at)) {
+    while (at < n_) {
       const unsigned char lead = p_[at];
+      // Codes are above 0x99; of the fillers only 0xFF is (§3.3).
+      if ((lead <= 0x99 || lead == 0xFF) && padding_from(at)) break;
       const bool two = two_byte_lead(lead);
       const std::uint16_t code =
           two && at + 1 < n_ ? static_cast<std::uint16_t>(lead << 8 | p_[at + 1]) : lead;
@@ -699,21 +719,19 @@ class Decoder {
 
   // A silent record kept as ("0xBA01@offset", hex of the frame) in a row's extra.
   void keep_raw(std::size_t at, std::size_t len, std::uint16_t code, bool two) {
-    static const char* kDigits = "0123456789ABCDEF";
+    (void)code;  // the frame's first bytes are its code
     char key[32];
     std::size_t n = 0;
     key[n++] = '0';
     key[n++] = 'x';
-    for (int shift = two ? 12 : 4; shift >= 0; shift -= 4) key[n++] = kDigits[(code >> shift) & 15];
+    std::memcpy(key + n, &kHex.c[2u * p_[at]], 2);
+    n += 2;
+    if (two) {
+      std::memcpy(key + n, &kHex.c[2u * p_[at + 1]], 2);
+      n += 2;
+    }
     key[n++] = '@';
-    char digits[24];
-    std::size_t d = 0;
-    std::size_t x = at;
-    do {
-      digits[d++] = static_cast<char>('0' + x % 10);
-      x /= 10;
-    } while (x);
-    while (d) key[n++] = digits[--d];
+    n += decimal_digits(at, key + n);
     if (row_.open) {
       std::string& t = row_.extra_text;
       const std::size_t k = t.size();
@@ -1010,6 +1028,12 @@ class CollectSink final : public RowSink {
 };
 
 }  // namespace
+
+std::vector<std::pair<std::uint16_t, int>> lkj_binary_record_types() {
+  std::vector<std::pair<std::uint16_t, int>> out;
+  for (const RecordType& t : kTypes) out.emplace_back(t.code, t.length);
+  return out;
+}
 
 bool is_lkj_binary(std::string_view bytes) {
   return bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == kMagic0 &&

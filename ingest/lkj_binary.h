@@ -14,6 +14,9 @@
 
 namespace ltd::ingest {
 
+// §5.2: every record type the decoder knows, (code, length without the trailer).
+std::vector<std::pair<std::uint16_t, int>> lkj_binary_record_types();
+
 // §1: true when `bytes` starts with the magic B0 F0 (whatever the file is called).
 bool is_lkj_binary(std::string_view bytes);
 

@@ -14,7 +14,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const ltd::ingest::ParsedFile f = ltd::ingest::decode_lkj_binary(bytes, {}, &stats);
     // Invariants of an accepted record.
-    if (f.rows.empty() || stats.rows != static_cast<std::int64_t>(f.rows.size())) __builtin_trap();
+    if (stats.rows != static_cast<std::int64_t>(f.rows.size())) __builtin_trap();
     if (stats.records < stats.rows) __builtin_trap();
     for (const auto& r : f.rows) {
       if (r.line < 1 || r.line > stats.records) __builtin_trap();

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstring>
+#include <memory>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -286,6 +288,48 @@ TEST(BinaryRecord, RefusalsNameTheByteOffset) {
   // Padding is accepted; bytes after it are not padding.
   EXPECT_EQ(refused_at(good + std::string(7, '\x0D')), std::nullopt);
   EXPECT_EQ(refused_at(good + std::string(7, '\x00')), std::nullopt);
+}
+
+TEST(BinaryRecord, EveryTypeReadsOnlyItsOwnBytes) {
+  // Each known type, alone as the last frame of an exactly sized heap buffer, its
+  // body all 0x11 (valid BCD, time 11:11:11): it decodes (ASan would see a read past
+  // the frame), and cut by one byte it is refused at its start.
+  int decoded = 0;
+  for (const auto& [code, length] : ltd::ingest::lkj_binary_record_types()) {
+    SCOPED_TRACE(code);
+    Builder b(2023, 6, 4, 11, 0, 0);
+    Builder::Bytes rec(static_cast<std::size_t>(length), 0x11);
+    std::size_t w = 1;
+    if (code > 0xFF) {
+      rec[0] = static_cast<std::uint8_t>(code >> 8);
+      rec[1] = static_cast<std::uint8_t>(code & 0xFF);
+      w = 2;
+    } else {
+      rec[0] = static_cast<std::uint8_t>(code);
+    }
+    ASSERT_GE(rec.size(), w);
+    const std::size_t at = b.frame(rec);
+    const std::string bytes = b.bytes(false);
+    auto exact = std::make_unique<char[]>(bytes.size());
+    std::memcpy(exact.get(), bytes.data(), bytes.size());
+    std::string why;
+    try {
+      decode_lkj_binary(std::string_view(exact.get(), bytes.size()));
+      ++decoded;
+    } catch (const ParseError& e) {
+      ADD_FAILURE() << e.what();
+    }
+    auto cut = std::make_unique<char[]>(bytes.size() - 1);
+    std::memcpy(cut.get(), bytes.data(), bytes.size() - 1);
+    try {
+      decode_lkj_binary(std::string_view(cut.get(), bytes.size() - 1));
+      ADD_FAILURE() << "a cut frame decoded";
+    } catch (const ParseError& e) {
+      EXPECT_EQ(e.byte_offset, static_cast<std::int64_t>(at)) << e.what();
+    }
+  }
+  EXPECT_EQ(decoded, static_cast<int>(ltd::ingest::lkj_binary_record_types().size()));
+  EXPECT_EQ(decoded, 68);
 }
 
 // ---- The shared real sample and its CSV export.
