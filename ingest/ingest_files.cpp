@@ -256,16 +256,21 @@ struct SameTrip {
   std::int64_t trip_id, file_id, rows;
 };
 
+// Only across formats (a binary record against a text export, either way round): two
+// text exports of one record stay two trips, as before (docs/store.md).
 std::optional<SameTrip> stored_same_trip(store::Connection& db, std::int64_t start_ms,
-                                         std::int64_t end_ms, const TripHeader& h) {
+                                         std::int64_t end_ms, const TripHeader& h,
+                                         bool binary) {
   store::Statement st = db.prepare(
-      "SELECT id, file_id, row_count FROM trips WHERE start_ms = ?1 "
-      "AND abs(end_ms - ?2) <= ?3 "
-      "AND (train_number IS NULL OR ?4 IS NULL OR train_number = ?4) "
-      "AND (driver_id IS NULL OR ?5 IS NULL OR driver_id = ?5) "
-      "AND (loco_number IS NULL OR ?6 IS NULL OR loco_number = ?6) ORDER BY id LIMIT 1");
+      "SELECT t.id, t.file_id, t.row_count FROM trips t JOIN files f ON f.id = t.file_id "
+      "WHERE t.start_ms = ?1 AND abs(t.end_ms - ?2) <= ?3 "
+      "AND (t.train_number IS NULL OR ?4 IS NULL OR t.train_number = ?4) "
+      "AND (t.driver_id IS NULL OR ?5 IS NULL OR t.driver_id = ?5) "
+      "AND (t.loco_number IS NULL OR ?6 IS NULL OR t.loco_number = ?6) "
+      "AND (f.encoding = 'lkj-binary') <> ?7 ORDER BY t.id LIMIT 1");
   st.bind(1, start_ms).bind(2, end_ms).bind(3, kSameTripEndToleranceMs);
   st.bind(4, h.train_number).bind(5, h.driver_id).bind(6, h.loco_number);
+  st.bind(7, binary ? 1 : 0);
   if (!st.step()) return std::nullopt;
   return SameTrip{st.int64(0), st.int64(1), st.int64(2)};
 }
@@ -351,7 +356,8 @@ class StoreSink final : public RowSink {
     fill_ = 0;
     if (rows_ == 0) throw ParseError(name_, 1, 1, "", "file has no record rows");
     if (guessed_ && km_unit_ != f.km_unit) throw KmUnitRedo{f.km_unit};
-    if (auto same = stored_same_trip(db_, start_ms_, end_ms_, f.header)) throw *same;
+    if (auto same = stored_same_trip(db_, start_ms_, end_ms_, f.header, f.encoding == "lkj-binary"))
+      throw *same;
     try {
       store::Statement st = db_.prepare(kInsertFile);
       st.bind(1, sha_).bind(2, base_name(name_)).bind(3, size_).bind(4, f.encoding);

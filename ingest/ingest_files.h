@@ -67,9 +67,9 @@ IngestResult store_parsed(store::Store& store, const ParsedFile& parsed, const s
 // not exist is kept as is (ingest_file reports it rejected).
 std::vector<std::filesystem::path> expand_inputs(const std::vector<std::string>& paths);
 
-// Trip identity (docs/store.md): another file holds the same trip when its trip
-// starts at the same second, ends within this of it, and train number, driver id
-// and locomotive number are equal wherever both files give them.
+// Trip identity (docs/store.md): a binary record and a text export hold the same
+// trip when it starts at the same second, ends within this of it, and train number,
+// driver id and locomotive number are equal wherever both files give them.
 inline constexpr std::int64_t kSameTripEndToleranceMs = 60'000;
 
 // Largest allowed backwards step of the clock between consecutive rows.

@@ -421,13 +421,19 @@ class Decoder {
     std::string train;
     for (std::size_t i = 0x0A; i < 0x0E; ++i)
       if (p_[i] > 0x20 && p_[i] < 0x7F) train.push_back(static_cast<char>(p_[i]));
-    train += std::to_string(bcd(0x0F, 2, "train number"));
-    h.train_number = train;
-    fact("车次", train);
+    const std::int64_t train_digits = bcd(0x0F, 2, "train number");
+    if (train_digits != 0 || !train.empty()) {  // zero and no letters = not given
+      train += std::to_string(train_digits);
+      h.train_number = train;
+      fact("车次", train);
+    }
     h.route = std::to_string(bcd(0x11, 1, "route"));
     fact("监控交路号", *h.route);
-    h.driver_id = std::to_string(bcd(0x18, 4, "driver"));
-    fact("司机号", *h.driver_id);
+    const std::int64_t driver = bcd(0x18, 4, "driver");
+    if (driver != 0) {
+      h.driver_id = std::to_string(driver);
+      fact("司机号", *h.driver_id);
+    }
     const std::int64_t co = bcd(0x1C, 4, "co-driver");
     if (co != 0) {
       h.co_driver_id = std::to_string(co);
