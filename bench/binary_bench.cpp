@@ -12,22 +12,13 @@
 #include <sstream>
 #include <string>
 
+#include "bench/count_sink.h"
 #include "ingest/lkj_binary.h"
 #include "ingest/lkj_record.h"
 
 namespace {
 
-struct CountSink final : ltd::ingest::RowSink {
-  std::size_t rows = 0;
-  double sum = 0;
-  void begin(const ltd::ingest::ParsedFile&) override {}
-  void row(const ltd::ingest::RowView& r) override {
-    ++rows;
-    sum += static_cast<double>(r.time_ms) + r.speed_kmh.value_or(0) + r.pipe_kpa.value_or(0) +
-           static_cast<double>(r.event_name.size());
-  }
-  void end(const ltd::ingest::ParsedFile&) override {}
-};
+using ltd::bench::CountSink;
 
 std::string read_file(const char* path) {
   std::ifstream in(path, std::ios::binary);

@@ -12,6 +12,7 @@
 #include <ctime>
 #include <string>
 
+#include "bench/count_sink.h"
 #include "ingest/lkj_record.h"
 
 namespace {
@@ -44,18 +45,7 @@ std::string make_export(long rows) {
   return s;
 }
 
-// Counts rows and folds a few fields so the work is not optimised away.
-struct CountSink final : ltd::ingest::RowSink {
-  std::size_t rows = 0;
-  double sum = 0;
-  void begin(const ltd::ingest::ParsedFile&) override {}
-  void row(const ltd::ingest::RowView& r) override {
-    ++rows;
-    sum += static_cast<double>(r.time_ms) + r.speed_kmh.value_or(0) +
-           static_cast<double>(r.event_name.size());
-  }
-  void end(const ltd::ingest::ParsedFile&) override {}
-};
+using ltd::bench::CountSink;
 
 }  // namespace
 

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "ingest/lkj_fields.h"
+#include "ingest/row_view.h"
 
 namespace ltd::ingest {
 namespace {
@@ -997,36 +998,7 @@ class CollectSink final : public RowSink {
  public:
   explicit CollectSink(ParsedFile& out) : out_(out) {}
   void begin(const ParsedFile&) override {}
-  void row(const RowView& v) override {
-    RecordRow r;
-    r.line = v.line;
-    r.time_ms = v.time_ms;
-    r.event_name = std::string(v.event_name);
-    r.event_code = v.event_code;
-    auto opt = [](std::string_view s) {
-      return s.empty() ? std::optional<std::string>() : std::optional<std::string>(std::string(s));
-    };
-    r.route_id = opt(v.route_id);
-    r.km_post_m = v.km_post;
-    r.distance_m = v.distance_m;
-    r.signal_id = opt(v.signal_id);
-    r.signal_type = opt(v.signal_type);
-    r.cab_signal = opt(v.cab_signal);
-    r.speed_kmh = v.speed_kmh;
-    r.limit_kmh = v.limit_kmh;
-    r.handle_state = opt(v.handle_state);
-    r.neutral = v.neutral;
-    r.direction = v.direction;
-    r.mode = v.mode;
-    r.pipe_kpa = v.pipe_kpa;
-    r.cylinder_kpa = v.cylinder_kpa;
-    r.eq_res_kpa = v.eq_res_kpa;
-    r.eq_res2_kpa = v.eq_res2_kpa;
-    r.rpm_current = v.rpm_current;
-    r.other = opt(v.other);
-    for (const auto& [k, x] : v.extra) r.extra.emplace_back(std::string(k), std::string(x));
-    out_.rows.push_back(std::move(r));
-  }
+  void row(const RowView& v) override { fill_record_row(v, out_.rows.emplace_back()); }
   void end(const ParsedFile&) override {}
 
  private:
