@@ -175,6 +175,22 @@ int main(int argc, char** argv) {
   std::vector<double> ingest_runs, import_runs, ingest_cpus, import_cpus;
   std::int64_t imported = 0;
   timed_system("sync");  // the export just written is not the first run's I/O
+  // The other forms: the same ingest command, in the same rounds as the CSV (so a
+  // change of load hits every form alike), medians.
+  struct Form {
+    std::string name;
+    fs::path db;
+    double mb = 0, wall_s = 0, cpu_s = 0;
+    std::vector<double> runs, cpus;
+  };
+  std::vector<Form> others;
+  for (std::size_t k = 1; k < forms.size(); ++k) {
+    Form f;
+    f.name = forms[k];
+    f.db = dir / ("bench_" + f.name + ".db");
+    f.mb = static_cast<double>(fs::file_size(form_path(f.name))) / 1e6;
+    others.push_back(std::move(f));
+  }
   for (int run = 0; run < runs; ++run) {
     remove_db(db);
     double cpu = 0;
@@ -195,18 +211,19 @@ int main(int argc, char** argv) {
     st.step();
     imported = st.int64(0);
     timed_system("sync");
+    for (Form& f : others) {
+      remove_db(f.db);
+      f.runs.push_back(timed_system(std::string(LTDSCORE_BIN) + " ingest -q " +
+                                        q(form_path(f.name)) + " --db " + q(f.db) + " >/dev/null",
+                                    &cpu));
+      f.cpus.push_back(cpu);
+      timed_system("sync");
+    }
   }
   const double ingest_s = median(ingest_runs), import_s = median(import_runs);
   const double ingest_cpu = median(ingest_cpus), import_cpu = median(import_cpus);
 
-  // The other forms: the same ingest command, R runs each, medians.
-  struct Form {
-    std::string name;
-    double mb = 0, wall_s = 0, cpu_s = 0;
-    std::vector<double> runs;
-  };
-  std::vector<Form> others;
-  // What the CSV stored (the split below re-ingests into db2): the forms must match.
+  // Every form must have stored what the CSV stored.
   auto records_checksum = [](const fs::path& p) {
     ltd::store::Connection c(p.string(), /*read_only=*/true);
     auto st = c.prepare(
@@ -217,29 +234,14 @@ int main(int argc, char** argv) {
     st.step();
     return st.text(0);
   };
-  const std::string csv_sum = forms.size() > 1 ? records_checksum(db) : std::string();
-  for (std::size_t k = 1; k < forms.size(); ++k) {
-    Form f;
-    f.name = forms[k];
-    f.mb = static_cast<double>(fs::file_size(form_path(f.name))) / 1e6;
-    std::vector<double> cpus;
-    const std::string cmd = std::string(LTDSCORE_BIN) + " ingest -q " + q(form_path(f.name)) +
-                            " --db " + q(db) + " >/dev/null";
-    for (int run = 0; run < runs; ++run) {
-      remove_db(db);
-      timed_system("sync");
-      double cpu = 0;
-      f.runs.push_back(timed_system(cmd, &cpu));
-      cpus.push_back(cpu);
-    }
+  for (Form& f : others) {
     f.wall_s = median(f.runs);
-    f.cpu_s = median(cpus);
-    if (const std::string sum = records_checksum(db); sum != csv_sum) {
+    f.cpu_s = median(f.cpus);
+    if (const std::string sum = records_checksum(f.db), csv = records_checksum(db); sum != csv) {
       std::cerr << "ingest_bench: " << f.name << " stored other records than the CSV: " << sum
-                << " vs " << csv_sum << "\n";
+                << " vs " << csv << "\n";
       return 3;
     }
-    others.push_back(std::move(f));
   }
 
   // 4. In-process split.
@@ -292,7 +294,8 @@ int main(int argc, char** argv) {
                                                   {"ingest_cpu_s", f.cpu_s},
                                                   {"rows_per_s", rows / f.wall_s},
                                                   {"vs_import", rows / f.wall_s / import_rps},
-                                                  {"vs_csv", ingest_s / f.wall_s}});
+                                                  {"vs_csv", ingest_s / f.wall_s},
+                                                  {"vs_csv_cpu", ingest_cpu / f.cpu_s}});
                                    return a;
                                  }()},
                                 {"split_s",
@@ -325,10 +328,10 @@ int main(int argc, char** argv) {
         "commit %.3f\n",
         split_total, t.hash_s, t.parse_s, t.insert_s, t.commit_s);
     for (const Form& f : others) {
-      std::printf("%-4s ingest     : %8.3f s  %10.0f rows/s  (median; %.1f MB; cpu %.3f s)  "
-                  "vs .import %.2f, vs UTF-8 CSV %.2f\n",
-                  f.name.c_str(), f.wall_s, rows / f.wall_s, f.mb, f.cpu_s,
-                  rows / f.wall_s / import_rps, ingest_s / f.wall_s);
+      std::printf("%-4s ingest     : %8.3f s  %10.0f rows/s  (median; %.1f MB)  vs .import %.2f, "
+                  "vs UTF-8 CSV %.2f (wall) %.2f (cpu %.3f s)\n",
+                  f.name.c_str(), f.wall_s, rows / f.wall_s, f.mb, rows / f.wall_s / import_rps,
+                  ingest_s / f.wall_s, ingest_cpu / f.cpu_s, f.cpu_s);
     }
   }
   if (keep.empty()) fs::remove_all(dir);

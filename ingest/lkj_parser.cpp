@@ -1,7 +1,5 @@
 // parse_lkj: one LKJ text export (bytes in memory) -> ParsedFile. Single pass over
 // the decoded text; fields are string_views into it. Spec: docs/lkj-format.md.
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +14,7 @@
 #include "ingest/csv.h"
 #include "ingest/encoding.h"
 #include "ingest/events.h"
+#include "ingest/huge_pages.h"
 #include "ingest/lkj_fields.h"
 #include "ingest/lkj_record.h"
 #include "ingest/loco_types.h"
@@ -159,23 +158,6 @@ std::string ascii_punctuation(std::string_view v) {
     if (!hit) r.push_back(v[i++]);
   }
   return r;
-}
-
-// Rows are large (sizeof(RecordRow) ~ 520 B): a 1 M-row export touches ~0.5 GB of fresh
-// memory, and 4 KiB page faults then cost more than parsing. Ask for transparent huge
-// pages on the reserved (not yet touched) buffer; harmless where unsupported.
-void advise_huge_pages(const void* p, std::size_t bytes) {
-#ifdef MADV_HUGEPAGE
-  constexpr std::uintptr_t k2M = std::uintptr_t{2} << 20;
-  std::uintptr_t b = reinterpret_cast<std::uintptr_t>(p);
-  std::uintptr_t e = b + bytes;
-  b = (b + k2M - 1) & ~(k2M - 1);
-  e &= ~(k2M - 1);
-  if (e > b) madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
-#else
-  (void)p;
-  (void)bytes;
-#endif
 }
 
 class Parser {
@@ -927,6 +909,8 @@ class CollectSink final : public RowSink {
  public:
   explicit CollectSink(std::size_t expected_rows) {
     rows_.reserve(expected_rows);
+    // Rows are large (sizeof(RecordRow) ~ 520 B): a 1 M-row export touches ~0.5 GB of
+    // fresh memory, and 4 KiB page faults then cost more than parsing.
     if (rows_.capacity() * sizeof(RecordRow) >= (std::size_t{8} << 20)) {
       advise_huge_pages(rows_.data(), rows_.capacity() * sizeof(RecordRow));
     }

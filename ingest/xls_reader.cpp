@@ -5,11 +5,13 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <string>
 
+#include "ingest/huge_pages.h"
 #include "ingest/lkj_record.h"
 
 namespace ltd::ingest {
@@ -148,6 +150,7 @@ std::string xls_to_table(std::string_view bytes, const std::string& file) {
   if (rc != FREEXL_OK) throw ParseError(file, 0, 0, "", freexl_reason(rc));
   std::string out;
   out.reserve(static_cast<std::size_t>(rows) * cols * 6);
+  advise_huge_pages(out.data(), out.capacity());  // ~7 MB for a 65,000-row sheet
   for (unsigned int r = 0; r < rows; ++r) {
     for (unsigned short c = 0; c < cols; ++c) {
       if (c) out.push_back('\t');
