@@ -17,6 +17,7 @@
 #include <span>
 
 #include "ingest/columns.h"
+#include "ingest/huge_pages.h"
 #include "service/store/sha256.h"
 
 namespace ltd::ingest {
@@ -174,21 +175,6 @@ std::string records_insert_sql(std::size_t rows) {
     sql += ')';
   }
   return sql;
-}
-
-// Transparent huge pages for a fresh (untouched) buffer; harmless where unsupported.
-void advise_huge_pages(void* p, std::size_t bytes) {
-#ifdef MADV_HUGEPAGE
-  constexpr std::uintptr_t k2M = std::uintptr_t{2} << 20;
-  std::uintptr_t b = reinterpret_cast<std::uintptr_t>(p);
-  std::uintptr_t e = b + bytes;
-  b = (b + k2M - 1) & ~(k2M - 1);
-  e &= ~(k2M - 1);
-  if (e > b) ::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
-#else
-  (void)p;
-  (void)bytes;
-#endif
 }
 
 std::string base_name(const std::string& name) {

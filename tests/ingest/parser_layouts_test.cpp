@@ -152,11 +152,7 @@ TEST(ParserLayouts, VendorSplitHandleKmAndNegativeDistance) {
   EXPECT_TRUE(past_midnight);
   EXPECT_EQ(f.rows.back().time_ms, k20240305 + kDay + hms(0, 2, 33));
   // An event name nobody knows: kept, one warning at its line and column.
-  ASSERT_EQ(f.warning_count, 1);
-  EXPECT_EQ(f.warnings[0].line, 28);
-  EXPECT_EQ(f.warnings[0].column, 2);
-  EXPECT_EQ(f.warnings[0].field, "记录说明");
-  EXPECT_NE(f.warnings[0].message.find("巡检测试X"), std::string::npos);
+  testing::expect_one_warning(f, 28, 2, "记录说明", "unknown event name '巡检测试X'");
 }
 
 TEST(ParserXls, CellsBecomeTheTextTable) {

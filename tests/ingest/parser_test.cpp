@@ -17,6 +17,7 @@ namespace ltd::ingest {
 namespace {
 
 using testing::expect_error;
+using testing::expect_one_warning;
 using testing::expect_same_content;
 using testing::parse;
 using testing::to_gb18030;
@@ -400,10 +401,7 @@ TEST(ParserHeader, LocoTypeAliases) {
   // Unknown: kept as written, with a warning naming the fact's line and column.
   const ParsedFile f = parse(kRowsHeader + ",机车型号,,神秘号\n" + kRecords);
   EXPECT_EQ(f.header.loco_type, "神秘号");
-  ASSERT_EQ(f.warning_count, 1);
-  EXPECT_EQ(f.warnings[0].line, 2);
-  EXPECT_EQ(f.warnings[0].column, 4);
-  EXPECT_EQ(f.warnings[0].field, "机车型号");
+  expect_one_warning(f, 2, 4, "机车型号", "神秘号");
   // 机车型号修改 (a correction) wins over 机车型号 in either order.
   EXPECT_EQ(parse(kRowsHeader + ",机车型号,,SS4\n,机车型号修改,,和谐1\n" + kRecords)
                 .header.loco_type,
@@ -455,12 +453,9 @@ TEST(ParserHeader, BadHeaderValuesWarnedNotRejected) {
       {kRowsHeader + ",客货/本补,,??\n" + kRecords, 2, 4, "客货/本补", "unrecognised"},
   };
   for (const Case& c : cases) {
+    SCOPED_TRACE(c.text);
     const ParsedFile f = parse(c.text);
-    ASSERT_EQ(f.warning_count, 1) << c.text;
-    EXPECT_EQ(f.warnings[0].line, c.line) << c.text;
-    EXPECT_EQ(f.warnings[0].column, c.column) << c.text;
-    EXPECT_EQ(f.warnings[0].field, c.field) << c.text;
-    EXPECT_NE(f.warnings[0].message.find(c.reason), std::string::npos) << f.warnings[0].message;
+    expect_one_warning(f, c.line, c.column, c.field, c.reason);
     EXPECT_EQ(f.header.facts.size(), 1u);
     EXPECT_EQ(f.rows.size(), 2u);
   }
@@ -595,11 +590,7 @@ TEST(ParserHandle, CombinedStates) {
   const ParsedFile odd = parse("时间,事件,速度,工况\n08:00:00,开车,0,向上飞\n");
   EXPECT_EQ(odd.rows[0].handle_state, "向上飞");
   EXPECT_EQ(odd.rows[0].mode, std::nullopt);
-  ASSERT_EQ(odd.warning_count, 1);
-  EXPECT_EQ(odd.warnings[0].line, 2);
-  EXPECT_EQ(odd.warnings[0].column, 4);
-  EXPECT_EQ(odd.warnings[0].field, "工况");
-  EXPECT_NE(odd.warnings[0].message.find("向上飞"), std::string::npos);
+  expect_one_warning(odd, 2, 4, "工况", "unknown 工况 word '向上飞'");
 }
 
 TEST(ParserHandle, SplitColumnsEqualCombined) {
@@ -616,10 +607,7 @@ TEST(ParserHandle, SplitColumnsEqualCombined) {
   const ParsedFile odd = parse("时间,事件,速度,零位,前后,牵制\n08:00:00,开车,0,零,左,\n");
   EXPECT_EQ(odd.rows[0].handle_state, "零左");
   EXPECT_EQ(odd.rows[0].neutral, std::nullopt);
-  ASSERT_EQ(odd.warning_count, 1);
-  EXPECT_EQ(odd.warnings[0].line, 2);
-  EXPECT_EQ(odd.warnings[0].column, 5);
-  EXPECT_EQ(odd.warnings[0].field, "前后");
+  expect_one_warning(odd, 2, 5, "前后", "unknown 工况 word '左'");
 }
 
 TEST(ParserHandle, CentreInSplitColumns) {

@@ -58,6 +58,17 @@ inline void expect_error(const std::string& text, std::int64_t line, std::int64_
   }
 }
 
+// Expects exactly one warning, at (line, column, field), whose message contains `part`.
+inline void expect_one_warning(const ParsedFile& f, std::int64_t line, std::int64_t column,
+                               const std::string& field, const std::string& part) {
+  ASSERT_EQ(f.warning_count, 1);
+  ASSERT_EQ(f.warnings.size(), 1u);
+  EXPECT_EQ(f.warnings[0].line, line);
+  EXPECT_EQ(f.warnings[0].column, column);
+  EXPECT_EQ(f.warnings[0].field, field);
+  EXPECT_NE(f.warnings[0].message.find(part), std::string::npos) << f.warnings[0].message;
+}
+
 inline void expect_same_header(const TripHeader& a, const TripHeader& b) {
   EXPECT_EQ(a.train_number, b.train_number);
   EXPECT_EQ(a.driver_id, b.driver_id);
