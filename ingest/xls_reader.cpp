@@ -91,6 +91,9 @@ class Workbook {
       close();
       throw ParseError(file, 0, 0, "", freexl_reason(rc));
     }
+    // freexl 1.0.6 answers some malformed compound files with FREEXL_OK and no handle
+    // (and leaks its partial workbook, ~14 KB: tests/fuzz/lsan.supp).
+    if (h_ == nullptr) throw ParseError(file, 0, 0, "", "corrupt .xls (no workbook in the file)");
   }
   ~Workbook() { close(); }
   Workbook(const Workbook&) = delete;

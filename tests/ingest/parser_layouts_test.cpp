@@ -167,6 +167,18 @@ TEST(ParserXls, CellsBecomeTheTextTable) {
   EXPECT_EQ(line6, "5\t37600\t23:40:00\t120.35\t800\t\tA备B主\t\t0\t45\t零\t中\t中\t0\t0\t450\t0\t450");
 }
 
+TEST(ParserXls, WorkbookFreexlOpensWithoutAHandleRejected) {
+  // Found by the fuzzer: freexl_open says OK but gives no workbook.
+  try {
+    parse_lkj(read_fixture("corrupt_ok_no_handle.xls"),
+              ParseOptions{.encoding = "auto", .file_name = "odd.xls", .km_unit = "auto"});
+    ADD_FAILURE() << "parsed";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.line, 0);
+    EXPECT_NE(e.reason.find("corrupt .xls"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ParserXls, CorruptWorkbookRejected) {
   std::string bytes = read_fixture("layout_vendor_split.xls");
   bytes.resize(1000);  // truncated: magic kept, structure gone
