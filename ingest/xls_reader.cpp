@@ -2,7 +2,12 @@
 
 #include <freexl.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
+#include <system_error>
 
 #include <cerrno>
 #include <cstdint>
@@ -54,12 +59,14 @@ std::string freexl_reason(int rc) {
 }
 
 // The bytes as a file freexl can open by name, without touching the disk: a memfd
-// reached as /proc/self/fd/N.
+// reached as /proc/self/fd/N (also in a forked child). System failures throw
+// std::system_error: they are not the file's fault.
 class MemFile {
  public:
   MemFile(std::string_view bytes, const std::string& file) {
     fd_ = ::memfd_create("ltd-xls", MFD_CLOEXEC);
-    if (fd_ < 0) throw ParseError(file, 0, 0, "", std::string("memfd_create: ") + std::strerror(errno));
+    (void)file;
+    if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "memfd_create");
     std::size_t off = 0;
     while (off < bytes.size()) {
       const ssize_t n = ::write(fd_, bytes.data() + off, bytes.size() - off);
@@ -67,13 +74,14 @@ class MemFile {
       if (n <= 0) {
         const int err = errno;
         ::close(fd_);
-        throw ParseError(file, 0, 0, "", std::string("memfd write: ") + std::strerror(err));
+        throw std::system_error(err, std::generic_category(), "memfd write");
       }
       off += static_cast<std::size_t>(n);
     }
     path_ = "/proc/self/fd/" + std::to_string(fd_);
   }
   ~MemFile() { ::close(fd_); }
+  int fd() const { return fd_; }
   MemFile(const MemFile&) = delete;
   MemFile& operator=(const MemFile&) = delete;
   const std::string& path() const { return path_; }
@@ -136,15 +144,9 @@ void append_text(std::string& out, std::string_view t) {
   out.push_back('"');
 }
 
-}  // namespace
-
-bool is_xls(std::string_view bytes) {
-  return bytes.size() >= sizeof kMagic && std::memcmp(bytes.data(), kMagic, sizeof kMagic) == 0;
-}
-
-std::string xls_to_table(std::string_view bytes, const std::string& file) {
-  const MemFile mem(bytes, file);
-  const Workbook wb(mem.path(), file);
+// The first worksheet of the workbook at `path` as the text table (runs in the child).
+std::string read_sheet(const std::string& path, const std::string& file) {
+  const Workbook wb(path, file);
   int rc = freexl_select_active_worksheet(wb.handle(), 0);
   if (rc != FREEXL_OK) throw ParseError(file, 0, 0, "", freexl_reason(rc));
   unsigned int rows = 0;
@@ -183,6 +185,89 @@ std::string xls_to_table(std::string_view bytes, const std::string& file) {
     out.push_back('\n');
   }
   return out;
+}
+
+
+// Longest a sheet may take to read (the child is killed after it): a 65,535-row sheet
+// of date-time cells, the slowest kind, takes ~4 s.
+constexpr unsigned kSheetSeconds = 60;
+
+bool write_all(int fd, std::string_view data) {
+  while (!data.empty()) {
+    const ssize_t n = ::write(fd, data.data(), data.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    data.remove_prefix(static_cast<std::size_t>(n));
+  }
+  return true;
+}
+
+// The child: read the sheet, write "T" + table or "E<line>\t<column>\t<reason>" to
+// `out`, leave without running the parent's exit handlers.
+[[noreturn]] void sheet_child(const std::string& path, const std::string& file, int out) {
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGALRM}) std::signal(sig, SIG_DFL);
+  ::alarm(kSheetSeconds);
+  std::string msg;
+  try {
+    msg = "T" + read_sheet(path, file);
+  } catch (const ParseError& e) {
+    msg = "E" + std::to_string(e.line) + "\t" + std::to_string(e.column) + "\t" + e.reason;
+  } catch (const std::exception& e) {
+    msg = std::string("E0\t0\tcannot read .xls: ") + e.what();
+  }
+  ::_exit(write_all(out, msg) ? 0 : 3);
+}
+
+}  // namespace
+
+bool is_xls(std::string_view bytes) {
+  return bytes.size() >= sizeof kMagic && std::memcmp(bytes.data(), kMagic, sizeof kMagic) == 0;
+}
+
+
+// libfreexl is not safe on hostile input (Debian's 1.0.6 segfaults on some crafted
+// sheets: tests/fixtures/lkj/corrupt_crashes_freexl.xls), and an upload must not take
+// the server down: the sheet is read in a forked child that hands the table back
+// through a memfd. A child that dies or overruns kSheetSeconds rejects the file.
+std::string xls_to_table(std::string_view bytes, const std::string& file) {
+  const MemFile in(bytes, file);
+  const MemFile out({}, file);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::system_error(errno, std::generic_category(), "fork for the .xls reader");
+  if (pid == 0) sheet_child(in.path(), file, out.fd());
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw std::system_error(errno, std::generic_category(), "waitpid");
+  }
+  if (WIFSIGNALED(status)) {
+    throw ParseError(file, 0, 0, "",
+                     WTERMSIG(status) == SIGALRM
+                         ? "corrupt .xls: reading the sheet took over " +
+                               std::to_string(kSheetSeconds) + " s"
+                         : "corrupt .xls: the sheet reader (libfreexl) crashed on it (signal " +
+                               std::to_string(WTERMSIG(status)) + ")");
+  }
+  struct stat st{};
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || ::fstat(out.fd(), &st) != 0 ||
+      st.st_size < 1) {
+    throw ParseError(file, 0, 0, "", "corrupt .xls: the sheet reader failed on it");
+  }
+  std::string msg(static_cast<std::size_t>(st.st_size), '\0');
+  advise_huge_pages(msg.data(), msg.size());
+  for (std::size_t off = 0; off < msg.size();) {
+    const ssize_t n = ::pread(out.fd(), msg.data() + off, msg.size() - off,
+                              static_cast<off_t>(off));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw std::system_error(errno, std::generic_category(), "read .xls table");
+    off += static_cast<std::size_t>(n);
+  }
+  if (msg[0] == 'E') {  // a ParseError in the child: line \t column \t reason
+    const std::size_t t1 = msg.find('\t', 1), t2 = msg.find('\t', t1 + 1);
+    throw ParseError(file, std::stoll(msg.substr(1, t1 - 1)),
+                     std::stoll(msg.substr(t1 + 1, t2 - t1 - 1)), "", msg.substr(t2 + 1));
+  }
+  msg.erase(0, 1);  // 'T'
+  return msg;
 }
 
 }  // namespace ltd::ingest

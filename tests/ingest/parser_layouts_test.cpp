@@ -179,6 +179,25 @@ TEST(ParserXls, WorkbookFreexlOpensWithoutAHandleRejected) {
   }
 }
 
+TEST(ParserXls, SheetThatCrashesTheLibraryIsRejectedNotFatal) {
+  // Found by the fuzzer: Debian's libfreexl 1.0.6 segfaults on this sheet. The reader
+  // runs in a child process, so the file is rejected and this process lives on.
+  try {
+    parse_lkj(read_fixture("corrupt_crashes_freexl.xls"),
+              ParseOptions{.encoding = "auto", .file_name = "crash.xls", .km_unit = "auto"});
+    ADD_FAILURE() << "parsed";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.file, "crash.xls");
+    EXPECT_EQ(e.line, 0);
+    EXPECT_NE(e.reason.find("crashed"), std::string::npos) << e.what();
+  }
+  // And the store is untouched by it.
+  store::Store s(":memory:");
+  const IngestResult r = ingest_bytes(s, read_fixture("corrupt_crashes_freexl.xls"), "crash.xls");
+  EXPECT_EQ(r.status, IngestStatus::kRejected);
+  EXPECT_EQ(testutil::count(s.db(), "files"), 0);
+}
+
 TEST(ParserXls, CorruptWorkbookRejected) {
   std::string bytes = read_fixture("layout_vendor_split.xls");
   bytes.resize(1000);  // truncated: magic kept, structure gone
