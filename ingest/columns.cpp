@@ -232,8 +232,8 @@ Column column_for(std::string_view header_name, std::string* unit) {
   for (const auto& a : kColumnAliases) {
     if (a.name == key) {
       if (unit && unit->empty()) {
-        if (key == "km_post_m") *unit = "m";
-        if (key == "km_post_km") *unit = "km";
+        if (key == "km_post_m") unit->append("m");  // (append: GCC 12 -Wrestrict on =)
+        if (key == "km_post_km") unit->append("km");
       }
       return a.column;
     }

@@ -6,6 +6,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <pthread.h>
+
 #include <csignal>
 #include <system_error>
 
@@ -18,6 +20,9 @@
 
 #include "ingest/huge_pages.h"
 #include "ingest/lkj_record.h"
+
+// Present only in sanitizer builds (weak: null otherwise); see sheet_child.
+extern "C" void __sanitizer_set_death_callback(void (*callback)(void)) __attribute__((weak));
 
 namespace ltd::ingest {
 namespace {
@@ -202,20 +207,52 @@ bool write_all(int fd, std::string_view data) {
   return true;
 }
 
-// The child: read the sheet, write "T" + table or "E<line>\t<column>\t<reason>" to
-// `out`, leave without running the parent's exit handlers.
+struct SheetJob {
+  const std::string* path;
+  const std::string* file;
+  bool ok = false;
+  std::string body;  // the table, or "<line>\t<column>\t<reason>"
+};
+
+void* sheet_job(void* arg) {
+  auto* job = static_cast<SheetJob*>(arg);
+  try {
+    job->body = read_sheet(*job->path, *job->file);
+    job->ok = true;
+  } catch (const ParseError& e) {
+    job->body = std::to_string(e.line) + "\t" + std::to_string(e.column) + "\t" + e.reason;
+  } catch (const std::exception& e) {
+    job->body = std::string("0\t0\tcannot read .xls: ") + e.what();
+  }
+  return nullptr;
+}
+
+// The child: read the sheet, write "T" + table or "E" + error to `out`, leave without running
+// the parent's exit handlers. libfreexl 1.0.6 also over-reads the stack on some crafted
+// sheets (the fuzzer's ASan: stack-buffer-underflow in iconv, up to ~55 KB upwards):
+// the reader runs on a fresh stack of its own with an inaccessible guard above it, so
+// such a read faults (the file is rejected) instead of copying the caller's frames
+// (the forked copy of a server thread's stack) into the table.
 [[noreturn]] void sheet_child(const std::string& path, const std::string& file, int out) {
   for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGALRM}) std::signal(sig, SIG_DFL);
+  // Under the sanitizers (fuzz builds) a libfreexl fault here is the child's to report;
+  // the fuzzer's death callback would record it as the parent's crash.
+  if (&__sanitizer_set_death_callback != nullptr) __sanitizer_set_death_callback(nullptr);
   ::alarm(kSheetSeconds);
-  std::string msg;
-  try {
-    msg = "T" + read_sheet(path, file);
-  } catch (const ParseError& e) {
-    msg = "E" + std::to_string(e.line) + "\t" + std::to_string(e.column) + "\t" + e.reason;
-  } catch (const std::exception& e) {
-    msg = std::string("E0\t0\tcannot read .xls: ") + e.what();
+  constexpr std::size_t kStack = std::size_t{8} << 20, kGuard = std::size_t{1} << 20;
+  void* base = ::mmap(nullptr, kStack + kGuard, PROT_READ | PROT_WRITE,
+                      MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+  if (base == MAP_FAILED) ::_exit(4);
+  ::mprotect(static_cast<char*>(base) + kStack, kGuard, PROT_NONE);  // above the stack top
+  SheetJob job{&path, &file, false, {}};
+  pthread_attr_t attr;
+  pthread_t thread;
+  if (::pthread_attr_init(&attr) != 0 || ::pthread_attr_setstack(&attr, base, kStack) != 0 ||
+      ::pthread_create(&thread, &attr, sheet_job, &job) != 0 ||
+      ::pthread_join(thread, nullptr) != 0) {
+    ::_exit(4);
   }
-  ::_exit(write_all(out, msg) ? 0 : 3);
+  ::_exit(write_all(out, job.ok ? "T" : "E") && write_all(out, job.body) ? 0 : 3);
 }
 
 }  // namespace
