@@ -198,6 +198,20 @@ TEST(ParserXls, SheetThatCrashesTheLibraryIsRejectedNotFatal) {
   EXPECT_EQ(testutil::count(s.db(), "files"), 0);
 }
 
+TEST(ParserXls, SheetOnWhichTheLibraryOverreadsIsRejected) {
+  // Found by the fuzzer (ASan: libfreexl over-reads the stack in iconv on it). Rejected
+  // either by freexl (invalid text) or by the guard above the reader's stack (a fault).
+  try {
+    parse_lkj(read_fixture("corrupt_overreads_freexl.xls"),
+              ParseOptions{.encoding = "auto", .file_name = "over.xls", .km_unit = "auto"});
+    ADD_FAILURE() << "parsed";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.file, "over.xls");
+    EXPECT_EQ(e.line, 0);
+    EXPECT_NE(e.reason.find(".xls"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ParserXls, CorruptWorkbookRejected) {
   std::string bytes = read_fixture("layout_vendor_split.xls");
   bytes.resize(1000);  // truncated: magic kept, structure gone
