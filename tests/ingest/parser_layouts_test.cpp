@@ -14,6 +14,7 @@
 namespace ltd::ingest {
 namespace {
 
+using testing::expect_error;
 using testing::expect_same_content;
 using testing::read_fixture;
 
@@ -169,28 +170,13 @@ TEST(ParserXls, CellsBecomeTheTextTable) {
 
 TEST(ParserXls, WorkbookFreexlOpensWithoutAHandleRejected) {
   // Found by the fuzzer: freexl_open says OK but gives no workbook.
-  try {
-    parse_lkj(read_fixture("corrupt_ok_no_handle.xls"),
-              ParseOptions{.encoding = "auto", .file_name = "odd.xls", .km_unit = "auto"});
-    ADD_FAILURE() << "parsed";
-  } catch (const ParseError& e) {
-    EXPECT_EQ(e.line, 0);
-    EXPECT_NE(e.reason.find("corrupt .xls"), std::string::npos) << e.what();
-  }
+  expect_error(read_fixture("corrupt_ok_no_handle.xls"), 0, 0, "", "corrupt .xls (no workbook");
 }
 
 TEST(ParserXls, SheetThatCrashesTheLibraryIsRejectedNotFatal) {
   // Found by the fuzzer: Debian's libfreexl 1.0.6 segfaults on this sheet. The reader
   // runs in a child process, so the file is rejected and this process lives on.
-  try {
-    parse_lkj(read_fixture("corrupt_crashes_freexl.xls"),
-              ParseOptions{.encoding = "auto", .file_name = "crash.xls", .km_unit = "auto"});
-    ADD_FAILURE() << "parsed";
-  } catch (const ParseError& e) {
-    EXPECT_EQ(e.file, "crash.xls");
-    EXPECT_EQ(e.line, 0);
-    EXPECT_NE(e.reason.find("crashed"), std::string::npos) << e.what();
-  }
+  expect_error(read_fixture("corrupt_crashes_freexl.xls"), 0, 0, "", "(libfreexl) crashed on it");
   // And the store is untouched by it.
   store::Store s(":memory:");
   const IngestResult r = ingest_bytes(s, read_fixture("corrupt_crashes_freexl.xls"), "crash.xls");
@@ -201,27 +187,13 @@ TEST(ParserXls, SheetThatCrashesTheLibraryIsRejectedNotFatal) {
 TEST(ParserXls, SheetOnWhichTheLibraryOverreadsIsRejected) {
   // Found by the fuzzer (ASan: libfreexl over-reads the stack in iconv on it). Rejected
   // either by freexl (invalid text) or by the guard above the reader's stack (a fault).
-  try {
-    parse_lkj(read_fixture("corrupt_overreads_freexl.xls"),
-              ParseOptions{.encoding = "auto", .file_name = "over.xls", .km_unit = "auto"});
-    ADD_FAILURE() << "parsed";
-  } catch (const ParseError& e) {
-    EXPECT_EQ(e.file, "over.xls");
-    EXPECT_EQ(e.line, 0);
-    EXPECT_NE(e.reason.find(".xls"), std::string::npos) << e.what();
-  }
+  expect_error(read_fixture("corrupt_overreads_freexl.xls"), 0, 0, "", ".xls");
 }
 
 TEST(ParserXls, CorruptWorkbookRejected) {
   std::string bytes = read_fixture("layout_vendor_split.xls");
   bytes.resize(1000);  // truncated: magic kept, structure gone
-  try {
-    parse_lkj(bytes, ParseOptions{.encoding = "auto", .file_name = "cut.xls", .km_unit = "auto"});
-    ADD_FAILURE() << "a truncated .xls parsed";
-  } catch (const ParseError& e) {
-    EXPECT_EQ(e.file, "cut.xls");
-    EXPECT_NE(e.reason.find("xls"), std::string::npos) << e.what();
-  }
+  expect_error(bytes, 0, 0, "", "corrupt or truncated .xls");
 }
 
 TEST(ParserLayouts, IngestReportCarriesWarningsAndCorruptValuesStillReject) {
