@@ -14,6 +14,7 @@
 namespace ltd::ingest {
 namespace {
 
+using testing::expect_error;
 using testing::expect_same_content;
 using testing::read_fixture;
 
@@ -152,11 +153,7 @@ TEST(ParserLayouts, VendorSplitHandleKmAndNegativeDistance) {
   EXPECT_TRUE(past_midnight);
   EXPECT_EQ(f.rows.back().time_ms, k20240305 + kDay + hms(0, 2, 33));
   // An event name nobody knows: kept, one warning at its line and column.
-  ASSERT_EQ(f.warning_count, 1);
-  EXPECT_EQ(f.warnings[0].line, 28);
-  EXPECT_EQ(f.warnings[0].column, 2);
-  EXPECT_EQ(f.warnings[0].field, "记录说明");
-  EXPECT_NE(f.warnings[0].message.find("巡检测试X"), std::string::npos);
+  testing::expect_one_warning(f, 28, 2, "记录说明", "unknown event name '巡检测试X'");
 }
 
 TEST(ParserXls, CellsBecomeTheTextTable) {
@@ -171,16 +168,32 @@ TEST(ParserXls, CellsBecomeTheTextTable) {
   EXPECT_EQ(line6, "5\t37600\t23:40:00\t120.35\t800\t\tA备B主\t\t0\t45\t零\t中\t中\t0\t0\t450\t0\t450");
 }
 
+TEST(ParserXls, WorkbookFreexlOpensWithoutAHandleRejected) {
+  // Found by the fuzzer: freexl_open says OK but gives no workbook.
+  expect_error(read_fixture("corrupt_ok_no_handle.xls"), 0, 0, "", "corrupt .xls (no workbook");
+}
+
+TEST(ParserXls, SheetThatCrashesTheLibraryIsRejectedNotFatal) {
+  // Found by the fuzzer: Debian's libfreexl 1.0.6 segfaults on this sheet. The reader
+  // runs in a child process, so the file is rejected and this process lives on.
+  expect_error(read_fixture("corrupt_crashes_freexl.xls"), 0, 0, "", "(libfreexl) crashed on it");
+  // And the store is untouched by it.
+  store::Store s(":memory:");
+  const IngestResult r = ingest_bytes(s, read_fixture("corrupt_crashes_freexl.xls"), "crash.xls");
+  EXPECT_EQ(r.status, IngestStatus::kRejected);
+  EXPECT_EQ(testutil::count(s.db(), "files"), 0);
+}
+
+TEST(ParserXls, SheetOnWhichTheLibraryOverreadsIsRejected) {
+  // Found by the fuzzer (ASan: libfreexl over-reads the stack in iconv on it). Rejected
+  // either by freexl (invalid text) or by the guard above the reader's stack (a fault).
+  expect_error(read_fixture("corrupt_overreads_freexl.xls"), 0, 0, "", ".xls");
+}
+
 TEST(ParserXls, CorruptWorkbookRejected) {
   std::string bytes = read_fixture("layout_vendor_split.xls");
   bytes.resize(1000);  // truncated: magic kept, structure gone
-  try {
-    parse_lkj(bytes, ParseOptions{.encoding = "auto", .file_name = "cut.xls", .km_unit = "auto"});
-    ADD_FAILURE() << "a truncated .xls parsed";
-  } catch (const ParseError& e) {
-    EXPECT_EQ(e.file, "cut.xls");
-    EXPECT_NE(e.reason.find("xls"), std::string::npos) << e.what();
-  }
+  expect_error(bytes, 0, 0, "", "corrupt or truncated .xls");
 }
 
 TEST(ParserLayouts, IngestReportCarriesWarningsAndCorruptValuesStillReject) {
