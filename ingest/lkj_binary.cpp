@@ -2,6 +2,8 @@
 // docs/lkj-binary.md; read that first.
 #include "ingest/lkj_binary.h"
 
+#include "ingest/columns.h"
+
 #include <array>
 #include <cstdio>
 #include <cstring>
@@ -951,6 +953,13 @@ class Decoder {
     Row& r = row_;
     RowView& v = r.v;
     if (r.dyn_event) v.event_name = r.event;
+    // A record of a header-only key (总重, 辆数, 计长, 客货/本补, ...) is a trip fact, as
+    // the text parser reads its export's row (docs/lkj-format.md): its value is in the
+    // header block (§3), so it is no row.
+    if (header_only_key(header_key_for(v.event_name))) {
+      r.open = false;
+      return;
+    }
     if (r.dyn_cab) v.cab_signal = r.cab;
     if (r.dyn_type) v.signal_type = r.signal_type;
     v.signal_id = r.signal_id;

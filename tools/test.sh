@@ -24,7 +24,8 @@ if [ "${LTD_SKIP_FUZZ:-0}" != 1 ] && ls tests/fuzz/*_fuzz.cpp >/dev/null 2>&1; t
     corpus=tests/fuzz/corpus/${n%_fuzz}
     mkdir -p build-fuzz/corpus-$n
     echo "fuzz: $n for ${LTD_FUZZ_SECONDS:-60} s" >&2
-    ./build-fuzz/tests/$n -max_total_time="${LTD_FUZZ_SECONDS:-60}" -max_len=65536 \
+    # libfreexl leaks inside itself on some malformed sheets (tests/fuzz/lsan.supp).
+    LSAN_OPTIONS=suppressions=$PWD/tests/fuzz/lsan.supp ./build-fuzz/tests/$n -max_total_time="${LTD_FUZZ_SECONDS:-60}" -max_len=65536 \
       build-fuzz/corpus-$n $( [ -d "$corpus" ] && echo "$corpus" ) 2>build-fuzz/$n.log \
       || { tail -50 build-fuzz/$n.log; exit 1; }
     tail -1 build-fuzz/$n.log >&2

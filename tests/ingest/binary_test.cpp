@@ -346,20 +346,26 @@ TEST(BinaryRecord, SharedSampleIsTheSameTripAsItsCsvExport) {
   ltd::ingest::ParseOptions po;
   po.file_name = kSampleBin.string();
   const ParsedFile bin = decode_lkj_binary(testutil::read_all(kSampleBin), po, &st);
-  const ParsedFile csv = ltd::ingest::parse_lkj(testutil::read_all(kSampleCsv));
+  ltd::ingest::ParseOptions pc;
+  pc.file_name = kSampleCsv.string();
+  const ParsedFile csv = ltd::ingest::parse_lkj(testutil::read_all(kSampleCsv), pc);
 
-  // Header facts: the binary's header block against the CSV's header event rows.
-  std::map<std::string, std::string> csv_facts;
-  for (const RecordRow& r : csv.rows)
-    if (r.other && !csv_facts.count(r.event_name)) csv_facts[r.event_name] = *r.other;
-  EXPECT_EQ(std::to_string(static_cast<int>(*bin.header.gross_t)), csv_facts["总重"]);
-  EXPECT_EQ(std::to_string(static_cast<int>(*bin.header.payload_t)), csv_facts["载重"]);
-  EXPECT_EQ(std::to_string(*bin.header.cars), csv_facts["辆数"]);
-  EXPECT_NEAR(*bin.header.length_units, std::stod(csv_facts["计长"]), 1e-9);
-  EXPECT_NE(csv_facts["客货/本补"].find("车次：" + *bin.header.train_number), std::string::npos)
-      << csv_facts["客货/本补"];
+  // Header facts: the binary's header block against the CSV's header rows, as the
+  // text parser reads them (总重, 载重, 辆数, 计长, 客货/本补 among the opening rows).
+  EXPECT_EQ(bin.header.gross_t, csv.header.gross_t);
+  EXPECT_EQ(bin.header.payload_t, csv.header.payload_t);
+  EXPECT_EQ(bin.header.cars, csv.header.cars);
+  ASSERT_TRUE(bin.header.length_units && csv.header.length_units);
+  EXPECT_NEAR(*bin.header.length_units, *csv.header.length_units, 1e-9);
+  EXPECT_EQ(bin.header.train_number, csv.header.train_number);
+  EXPECT_EQ(bin.header.gross_t, 1529.0);
+  EXPECT_EQ(bin.header.cars, 50);
+  EXPECT_EQ(bin.header.train_number, "3501");
   EXPECT_EQ(bin.header.driver_id, "2118982");  // the file name's driver
   EXPECT_EQ(bin.header.route, text_or(csv.rows.at(0).route_id));
+  EXPECT_EQ(bin.header.route, csv.header.route);
+  // Header-only keys are facts, not rows, in both forms.
+  for (const RecordRow& r : bin.rows) EXPECT_NE(r.event_name, "总重") << "line " << r.line;
   EXPECT_EQ(bin.header.start_date, "2023-06-04");
   ASSERT_FALSE(bin.rows.empty());
   EXPECT_EQ(bin.rows.front().time_ms, csv.rows.front().time_ms);  // 17:29:01
@@ -499,13 +505,13 @@ TEST(BinaryRecord, IngestStoresTheSampleAndFindsItsCsvAsTheSameTrip) {
     ASSERT_TRUE(bin.binary.has_value());
     EXPECT_EQ(bin.binary->unknown, 0);
     if (binary_first) {
-      EXPECT_EQ(a.rows, 1910);
+      EXPECT_EQ(a.rows, 1905);
       EXPECT_EQ(testutil::dump(s.db(), "SELECT encoding, separator, km_unit FROM files"),
                 "lkj-binary||m\n");
       EXPECT_EQ(testutil::dump(s.db(),
                                "SELECT train_number, driver_id, route, gross_t, payload_t, cars, "
                                "length_units, start_date, row_count FROM trips"),
-                "3501|2118982|5|1529.0|392.0|50|62.4|2023-06-04|1910\n");
+                "3501|2118982|5|1529.0|392.0|50|62.4|2023-06-04|1905\n");
     }
   }
 }
@@ -550,7 +556,7 @@ TEST(BinaryRecord, CliMixedDirectoryStoresTwoTripsAndReportsOneDuplicate) {
   auto u = testutil::run({LTDSCORE_BIN, "ingest", in.string(), "--db", dir.file("t.db"), "-q"});
   ASSERT_EQ(u.exit_code, 0) << u.err;
   EXPECT_NE(u.out.find("2 ingested, 1 duplicate (1 same trip)"), std::string::npos) << u.out;
-  EXPECT_NE(u.out.find("download_b.csv\ttrip 1\t1910 rows\tsame trip as trip 1"),
+  EXPECT_NE(u.out.find("download_b.csv\ttrip 1\t1905 rows\tsame trip as trip 1"),
             std::string::npos)
       << u.out;
   EXPECT_NE(u.out.find("binary: 2956 records"), std::string::npos) << u.out;
