@@ -12,6 +12,7 @@
 #include "service/http/context.h"
 #include "service/http/server.h"
 #include "service/store/sqlite.h"
+#include "service/store/store.h"
 
 #ifndef LTD_VERSION
 #define LTD_VERSION "dev"
@@ -51,6 +52,19 @@ ltd::cli::Command reg{
           std::cerr << "ltdscore serve: no store at " << o->db << " (run ingest first)\n";
           return ltd::cli::kExitFailure;
         }
+        // A store of a newer schema than this binary knows is refused (as
+        // every other command does): served, it answered health "ok" and
+        // failed every upload.
+        {
+          ltd::store::Connection probe(o->db, /*read_only=*/true);
+          const int have = ltd::store::user_version(probe);
+          if (have > ltd::store::known_schema_version()) {
+            std::cerr << "ltdscore serve: " << o->db << ": store schema version " << have
+                      << " is newer than this binary knows (" << ltd::store::known_schema_version()
+                      << "); upgrade ltdscore\n";
+            return ltd::cli::kExitFailure;
+          }
+        }
         ltd::http::ApiContext ctx;
         ctx.db_path = o->db;
         ctx.version = LTD_VERSION;
@@ -61,17 +75,30 @@ ltd::cli::Command reg{
             std::cerr << "ltdscore serve: " << o->config << ": not valid JSON\n";
             return ltd::cli::kExitFailure;
           }
-          ctx.config = ltd::http::ServerConfig::from_json(j);
+          try {
+            ctx.config = ltd::http::ServerConfig::from_json(j);
+          } catch (const std::invalid_argument& e) {
+            std::cerr << "ltdscore serve: " << o->config << ": " << e.what() << "\n";
+            return ltd::cli::kExitFailure;
+          }
+        }
+        // The config's web_root must lie in the static folder (unless it says
+        // allow_web_root_outside_static); --web-root is the operator's own
+        // choice on the command line and is taken as given.
+        const std::string static_dir = fs::exists("web_static") ? "web_static" : LTD_WEB_STATIC_DIR;
+        std::string config_root;
+        try {
+          config_root = ctx.config.resolve_web_root(static_dir);
+        } catch (const std::invalid_argument& e) {
+          std::cerr << "ltdscore serve: " << o->config << ": " << e.what() << "\n";
+          return ltd::cli::kExitFailure;
         }
         ltd::http::ServerOptions so;
         so.bind = o->bind;
         so.port = o->port;
         so.threads = o->threads;
         so.access_log = !o->quiet;
-        so.web_root = !o->web_root.empty()           ? o->web_root
-                      : !ctx.config.web_root.empty() ? ctx.config.web_root
-                      : fs::exists("web_static")     ? "web_static"
-                                                     : LTD_WEB_STATIC_DIR;
+        so.web_root = !o->web_root.empty() ? o->web_root : config_root;
         // Block the stop signals in every thread; one thread waits for them.
         sigset_t set;
         sigemptyset(&set);
