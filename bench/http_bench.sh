@@ -115,7 +115,8 @@ fi
 # Server: analyst on loopback without a token (as the demo), no access log.
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/ltd-http-bench.XXXXXX")"
 mkdir -p "$WORK/web"
-printf '{"anonymous_role": "analyst"}\n' > "$WORK/serve.json"
+# One address makes every connection: the per-client cap must admit them all.
+printf '{"anonymous_role": "analyst", "max_connections_per_client": %d}\n' "$CONNECTIONS" > "$WORK/serve.json"
 PORT=$((20080 + RANDOM % 1000))
 PID=""
 cleanup() { [ -n "$PID" ] && kill "$PID" 2>/dev/null; wait 2>/dev/null; rm -rf "$WORK"; }

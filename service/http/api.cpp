@@ -88,29 +88,65 @@ bool match(const std::string& pattern, const std::string& path,
   }
   return i == pattern.size() && j == path.size();
 }
-}  // namespace
 
-ApiResponse Router::dispatch(ApiRequest& req) const {
-  bool path_matched = false;
-  for (const Route& r : routes_) {
-    std::map<std::string, std::string> params;
-    if (!match(r.pattern, req.path, params)) continue;
-    path_matched = true;
-    if (r.method != req.method) continue;
-    if (req.who.role < r.min_role) {
-      if (req.who.role == Role::Anonymous)
-        return error_response(401, "Unauthorized", "a bearer token is required");
-      return error_response(403, "Forbidden", "this token may not use this endpoint");
-    }
-    req.params = std::move(params);
-    try {
-      return r.handler(req);
-    } catch (const ApiError& e) {
-      return error_response(e.status, e.code, e.what());
+// Index of the route serving (method, path), or -1; fills `allow` with the
+// methods of every route matching the path, in a fixed order (GET also
+// allows HEAD).
+int find_route(const std::vector<Route>& routes, const std::string& method, const std::string& path,
+               std::map<std::string, std::string>& params, std::string& allow) {
+  static const char* const kOrder[] = {"GET", "POST", "PUT", "PATCH", "DELETE"};
+  bool has[5] = {};
+  int found = -1;
+  for (std::size_t i = 0; i < routes.size(); ++i) {
+    std::map<std::string, std::string> p;
+    if (!match(routes[i].pattern, path, p)) continue;
+    for (std::size_t k = 0; k < 5; ++k) has[k] = has[k] || routes[i].method == kOrder[k];
+    if (found < 0 && (routes[i].method == method || (method == "HEAD" && routes[i].method == "GET"))) {
+      found = static_cast<int>(i);
+      params = std::move(p);
     }
   }
-  if (path_matched) return error_response(405, "MethodNotAllowed", "method not allowed here");
-  return error_response(404, "NotFound", "no such resource");
+  for (std::size_t k = 0; k < 5; ++k)
+    if (has[k]) allow += (allow.empty() ? "" : ", ") + std::string(k == 0 ? "GET, HEAD" : kOrder[k]);
+  return found;
+}
+
+std::optional<ApiResponse> refusal_for(const std::vector<Route>& routes, int i,
+                                       const std::string& allow, const std::string& method,
+                                       const Principal& who) {
+  if (i < 0 && allow.empty()) return error_response(404, "NotFound", "no such resource");
+  if (i < 0) {
+    ApiResponse r =
+        error_response(405, "MethodNotAllowed", method + " not allowed here (allowed: " + allow + ")");
+    r.headers["Allow"] = allow;
+    return r;
+  }
+  if (who.role < routes[static_cast<std::size_t>(i)].min_role) {
+    if (who.role == Role::Anonymous)
+      return error_response(401, "Unauthorized", "a bearer token is required");
+    return error_response(403, "Forbidden", "this token may not use this endpoint");
+  }
+  return std::nullopt;
+}
+}  // namespace
+
+std::optional<ApiResponse> Router::refusal(const std::string& method, const std::string& path,
+                                           const Principal& who) const {
+  std::map<std::string, std::string> params;
+  std::string allow;
+  const int i = find_route(routes_, method, path, params, allow);
+  return refusal_for(routes_, i, allow, method, who);
+}
+
+ApiResponse Router::dispatch(ApiRequest& req) const {
+  std::string allow;
+  const int i = find_route(routes_, req.method, req.path, req.params, allow);
+  if (auto refused = refusal_for(routes_, i, allow, req.method, req.who)) return std::move(*refused);
+  try {
+    return routes_[static_cast<std::size_t>(i)].handler(req);
+  } catch (const ApiError& e) {
+    return error_response(e.status, e.code, e.what());
+  }
 }
 
 void require_driver_access(const Principal& who, const std::string& driver_id) {

@@ -78,6 +78,12 @@ class Router {
   // role, ApiError -> its status, anything else -> 500 "Internal" (logged by
   // the caller without request details).
   ApiResponse dispatch(ApiRequest& req) const;
+  // What dispatch would answer without running a handler: 404 for no route,
+  // 405 with an Allow header for a wrong method, 401/403 by role; nullopt when
+  // a handler would run. Decided from the request line and the principal
+  // alone, so the server answers before reading any request body.
+  std::optional<ApiResponse> refusal(const std::string& method, const std::string& path,
+                                     const Principal& who) const;
   const std::vector<Route>& routes() const { return routes_; }
 
  private:

@@ -8,7 +8,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <arpa/inet.h>
 #include <atomic>
+#include <condition_variable>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -115,6 +118,217 @@ bool read_file(const fs::path& p, std::string& out, FileStamp& stamp) {
   ::close(fd);
   return ok;
 }
+
+// ---------------------------------------------------------------------------
+// Slow clients. httplib serves a connection on one pool thread from accept to
+// close, and its only time limit is per recv() (5 s): a client sending one
+// header line every 3 s held a thread for ever, and 20 of them starved the
+// server. The guard gives every connection a deadline for the phase it is in
+// (headers, body, the response) and a watcher thread shuts down the socket of
+// a connection past it, which ends the blocked recv() and frees the thread; it
+// also caps the connections per client address.
+using Clock = std::chrono::steady_clock;
+
+std::int64_t ticks(Clock::time_point t) { return t.time_since_epoch().count(); }
+constexpr std::int64_t kNoDeadline = INT64_MAX;
+
+struct Conn {
+  int watch_fd = -1;  // a dup of the socket: shutdown() through it can never hit a reused number
+  ino_t ino = 0;
+  std::string client;  // peer address
+  std::atomic<std::int64_t> deadline{kNoDeadline};  // Clock ticks; written by the worker
+  bool refused = false;                              // over the per-client cap
+  // The worker thread's own bookkeeping.
+  Clock::time_point request_end{}, paused_at{};
+};
+
+thread_local Conn* t_conn = nullptr;  // the connection this pool thread serves
+
+class ConnectionGuard {
+ public:
+  explicit ConnectionGuard(const ServerConfig& c)
+      : header_(std::chrono::seconds(c.header_timeout_s)),
+        body_(std::chrono::seconds(c.body_timeout_s)),
+        request_(std::chrono::seconds(c.request_timeout_s)),
+        per_client_cap_(c.max_connections_per_client) {}
+  ~ConnectionGuard() { stop(); }
+
+  void start(int port) {
+    port_ = port;
+    watcher_ = std::thread([this] { watch(); });
+  }
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stopping_ = true;
+    }
+    cv_.notify_all();
+    if (watcher_.joinable()) watcher_.join();
+  }
+
+  // On the accepting thread, right after accept(): finds the new socket (the
+  // only connected socket on our port not known yet), registers it with the
+  // header deadline running, and answers 429 and closes it when its client
+  // already has max_connections_per_client connections. nullptr if not found.
+  std::shared_ptr<Conn> adopt() {
+    std::lock_guard<std::mutex> lock(mu_);
+    int misses = 0;
+    for (int fd = 0; misses < 1024 && fd < (1 << 20); ++fd) {
+      struct stat st {};
+      if (::fstat(fd, &st) != 0) {
+        ++misses;
+        continue;
+      }
+      misses = 0;
+      if (!S_ISSOCK(st.st_mode) || conns_.count(st.st_ino)) continue;
+      int listening = 1;
+      socklen_t len = sizeof listening;
+      sockaddr_storage local{}, peer{};
+      socklen_t llen = sizeof local, plen = sizeof peer;
+      if (::getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &listening, &len) != 0 || listening ||
+          ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &llen) != 0 ||
+          port_of(local) != port_ ||
+          ::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &plen) != 0)
+        continue;
+      auto c = std::make_shared<Conn>();
+      c->watch_fd = ::fcntl(fd, F_DUPFD_CLOEXEC, 0);
+      if (c->watch_fd < 0) return nullptr;
+      c->ino = st.st_ino;
+      c->client = address_of(peer);
+      const Clock::time_point now = Clock::now();
+      c->request_end = now + request_;
+      c->deadline = ticks(now + header_);
+      conns_.emplace(c->ino, c);
+      if (++per_client_[c->client] > per_client_cap_) {
+        c->refused = true;
+        const std::string body = nlohmann::json{
+            {"code", "TooManyConnections"},
+            {"message", "more than " + std::to_string(per_client_cap_) +
+                            " connections from this client"}}.dump();
+        const std::string msg = "HTTP/1.1 429 Too Many Requests\r\nContent-Type: application/json"
+                                "\r\nConnection: close\r\nContent-Length: " +
+                                std::to_string(body.size()) + "\r\n\r\n" + body;
+        (void)!::send(c->watch_fd, msg.data(), msg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        ::shutdown(c->watch_fd, SHUT_RDWR);
+      }
+      return c;
+    }
+    return nullptr;
+  }
+  // After the connection's socket is closed.
+  void release(const std::shared_ptr<Conn>& c) {
+    std::lock_guard<std::mutex> lock(mu_);
+    conns_.erase(c->ino);
+    if (--per_client_[c->client] <= 0) per_client_.erase(c->client);
+    ::close(c->watch_fd);
+  }
+
+  // Phases of the current request, on the connection's own thread.
+  void ready_for_request() {  // waiting for (the next) request line and headers
+    if (!t_conn) return;
+    const Clock::time_point now = Clock::now();
+    t_conn->request_end = now + request_;
+    t_conn->deadline = ticks(now + header_);
+  }
+  void reading_body() {
+    if (!t_conn) return;
+    t_conn->deadline = ticks(std::min(Clock::now() + body_, t_conn->request_end));
+  }
+  void serving() {  // our own work: not the client's time
+    if (!t_conn) return;
+    t_conn->paused_at = Clock::now();
+    t_conn->deadline = kNoDeadline;
+  }
+  void responding() {  // the response goes out within what is left of the request's time
+    if (!t_conn || t_conn->deadline != kNoDeadline) return;
+    t_conn->request_end += Clock::now() - t_conn->paused_at;
+    t_conn->deadline = ticks(t_conn->request_end);
+  }
+  std::uint64_t closed_slow() const { return closed_slow_.load(); }
+
+ private:
+  static int port_of(const sockaddr_storage& a) {
+    if (a.ss_family == AF_INET) return ntohs(reinterpret_cast<const sockaddr_in*>(&a)->sin_port);
+    if (a.ss_family == AF_INET6) return ntohs(reinterpret_cast<const sockaddr_in6*>(&a)->sin6_port);
+    return -1;
+  }
+  static std::string address_of(const sockaddr_storage& a) {
+    char buf[INET6_ADDRSTRLEN] = {};
+    if (a.ss_family == AF_INET)
+      ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&a)->sin_addr, buf, sizeof buf);
+    if (a.ss_family == AF_INET6)
+      ::inet_ntop(AF_INET6, &reinterpret_cast<const sockaddr_in6*>(&a)->sin6_addr, buf, sizeof buf);
+    return buf;
+  }
+  void watch() {
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!stopping_) {
+      cv_.wait_for(lock, std::chrono::milliseconds(100));
+      const std::int64_t now = ticks(Clock::now());
+      for (auto& [ino, c] : conns_) {
+        if (c->deadline.load() > now) continue;
+        c->deadline = kNoDeadline;  // once
+        ::shutdown(c->watch_fd, SHUT_RDWR);
+        closed_slow_.fetch_add(1);
+      }
+    }
+  }
+
+  const Clock::duration header_, body_, request_;
+  const int per_client_cap_;
+  int port_ = -1;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stopping_ = false;
+  std::unordered_map<ino_t, std::shared_ptr<Conn>> conns_;
+  std::unordered_map<std::string, int> per_client_;
+  std::atomic<std::uint64_t> closed_slow_{0};
+  std::thread watcher_;
+};
+
+// httplib's thread pool, each connection's job run under the guard.
+class GuardedQueue : public httplib::TaskQueue {
+ public:
+  GuardedQueue(std::size_t threads, ConnectionGuard& guard) : pool_(threads), guard_(guard) {}
+  void enqueue(std::function<void()> fn) override {
+    std::shared_ptr<Conn> c = guard_.adopt();
+    pool_.enqueue([this, c, fn = std::move(fn)] {
+      t_conn = c.get();
+      fn();  // serves the connection and closes its socket
+      t_conn = nullptr;
+      if (c) guard_.release(c);
+    });
+  }
+  void shutdown() override { pool_.shutdown(); }
+
+ private:
+  httplib::ThreadPool pool_;
+  ConnectionGuard& guard_;
+};
+
+// A response after which the connection is closed. httplib keeps a connection
+// open after any response it wrote completely and reads what follows as the
+// next request, so a refused request's unread body would be parsed (and
+// buffered, line by line) as headers. A content provider that reports failure
+// once it has written the whole body makes httplib close the connection.
+void send_and_close(httplib::Response& res, ApiResponse&& a) {
+  res.status = a.status;
+  for (const auto& [k, v] : a.headers) res.set_header(k, v);
+  auto body = std::make_shared<std::string>(std::move(a.body));
+  res.set_content_provider(body->size(), a.content_type,
+                           [body](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                             sink.write(body->data() + offset, length);
+                             return false;
+                           });
+}
+
+bool iequals_prefix(const std::string& s, const char* prefix) {
+  for (std::size_t i = 0; prefix[i]; ++i)
+    if (i >= s.size() ||
+        std::tolower(static_cast<unsigned char>(s[i])) != static_cast<unsigned char>(prefix[i]))
+      return false;
+  return true;
+}
 }  // namespace
 
 // Static files in memory: the web root is small (the dashboard, a charting
@@ -184,6 +398,7 @@ struct Server::Impl {
   ServerOptions options;
   ServerConfig config;
   Router router;
+  std::unique_ptr<ConnectionGuard> guard;  // outlives svr (its jobs use it)
   httplib::Server svr;
   fs::path root;
   StaticFileCache static_cache;
@@ -208,13 +423,17 @@ struct Server::Impl {
     }
   }
 
-  void api(const httplib::Request& req, httplib::Response& res) {
+  double ms_since(Clock::time_point t0) const {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  }
+
+  void api(const httplib::Request& req, httplib::Response& res, std::string body) {
     auto t0 = std::chrono::steady_clock::now();
     ApiRequest a;
     a.method = req.method;
     a.path = req.path;
     for (const auto& [k, v] : req.params) a.query[k] = v;
-    a.body = req.body;
+    a.body = std::move(body);
     a.content_type = req.get_header_value("Content-Type");
     auto who = config.authenticate(req.get_header_value("Authorization"));
     ApiResponse out;
@@ -233,10 +452,122 @@ struct Server::Impl {
     }
     out.headers.emplace("Cache-Control", "no-store");
     const int status = out.status;
+    guard->responding();
     send(res, std::move(out));
     log(req, status,
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
         a.who.name.empty() ? "-" : a.who.name);
+  }
+
+  // Refuses a request before its body is read, and closes the connection.
+  void refuse(const httplib::Request& req, httplib::Response& res, ApiResponse&& a,
+              const std::string& who = "-") {
+    const int status = a.status;
+    a.headers.emplace("Cache-Control", "no-store");
+    guard->responding();
+    send_and_close(res, std::move(a));
+    log(req, status, 0, who);
+  }
+
+  // Runs once a request's headers are read, before any body: everything that
+  // can be decided from the headers is decided here, so a refused upload
+  // costs no memory and little time, whatever its length or encoding.
+  httplib::Server::HandlerResponse preroute(const httplib::Request& req, httplib::Response& res) {
+    using HR = httplib::Server::HandlerResponse;
+    const bool chunked = req.has_header("Transfer-Encoding");
+    const bool has_length = req.has_header("Content-Length");
+    const std::string cl = req.get_header_value("Content-Length");
+    std::uint64_t length = 0;
+    if (has_length) {
+      const bool digits = !cl.empty() && cl.size() <= 19 &&
+                          std::all_of(cl.begin(), cl.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+      if (!digits || req.get_header_value_count("Content-Length") > 1) {
+        refuse(req, res, error_response(400, "BadRequest", "Content-Length: not a byte count"));
+        return HR::Handled;
+      }
+      length = std::stoull(cl);
+    }
+    const bool body_method = req.method == "POST" || req.method == "PUT" ||
+                             req.method == "PATCH" || req.method == "DELETE";
+    if (req.method == "PRI") {  // HTTP/2 preface: httplib would read to the end of the stream
+      refuse(req, res, error_response(400, "BadRequest", "HTTP/2 is not served"));
+      return HR::Handled;
+    }
+    if (!chunked && length == 0) {
+      // httplib reads a POST, PUT or PATCH without a length until the client
+      // closes: a request without a body must say Content-Length: 0.
+      if (!has_length && req.method != "DELETE" && body_method) {
+        refuse(req, res, error_response(411, "LengthRequired",
+                                        "send Content-Length or Transfer-Encoding: chunked"));
+        return HR::Handled;
+      }
+      guard->serving();
+      return HR::Unhandled;
+    }
+    // A body follows the headers.
+    if (!body_method) {
+      refuse(req, res, error_response(400, "BadRequest", req.method + " takes no request body"));
+      return HR::Handled;
+    }
+    if (req.path.rfind("/api/", 0) != 0) {
+      ApiResponse a = error_response(405, "MethodNotAllowed", "static files are read with GET");
+      a.headers["Allow"] = "GET, HEAD";
+      refuse(req, res, std::move(a));
+      return HR::Handled;
+    }
+    auto who = config.authenticate(req.get_header_value("Authorization"));
+    if (!who) {
+      ApiResponse a = error_response(401, "Unauthorized", "invalid bearer token");
+      a.headers["WWW-Authenticate"] = "Bearer";
+      refuse(req, res, std::move(a));
+      return HR::Handled;
+    }
+    const std::string name = who->name.empty() ? "-" : who->name;
+    if (auto refused = router.refusal(req.method, req.path, *who)) {
+      refuse(req, res, std::move(*refused), name);
+      return HR::Handled;
+    }
+    if (iequals_prefix(req.get_header_value("Content-Type"), "multipart/")) {
+      refuse(req, res,
+             error_response(415, "UnsupportedMediaType",
+                            "send the file itself as the request body "
+                            "(Content-Type: application/octet-stream), not as a multipart form"),
+             name);
+      return HR::Handled;
+    }
+    if (length > config.max_body_bytes) {
+      refuse(req, res, too_large(), name);
+      return HR::Handled;
+    }
+    guard->reading_body();
+    return HR::Unhandled;
+  }
+
+  ApiResponse too_large() const {
+    return error_response(413, "PayloadTooLarge",
+                          "request body over the limit of " +
+                              std::to_string(config.max_body_bytes) + " bytes (max_body_bytes)");
+  }
+
+  // An API request with a body (any encoding): read under max_body_bytes,
+  // counted as it arrives, then dispatched.
+  void api_with_body(const httplib::Request& req, httplib::Response& res,
+                     const httplib::ContentReader& read) {
+    std::string body;
+    bool over = false;
+    const std::size_t limit = config.max_body_bytes;
+    const bool ok = read([&](const char* data, std::size_t n) {
+      if (n > limit - body.size()) {
+        over = true;
+        return false;
+      }
+      body.append(data, n);
+      return true;
+    });
+    if (over) return refuse(req, res, too_large());
+    if (!ok) return refuse(req, res, error_response(400, "BadRequest", "the request body could not be read"));
+    guard->serving();
+    api(req, res, std::move(body));
   }
 
   void static_file(const httplib::Request& req, httplib::Response& res) {
@@ -280,25 +611,52 @@ Server::Server(ServerOptions options, ServerConfig config, Router router)
   impl_->root = fs::weakly_canonical(fs::absolute(impl_->options.web_root), ec);
   Impl* im = impl_.get();
   const int threads = std::max(2, impl_->options.threads);
-  im->svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  im->guard = std::make_unique<ConnectionGuard>(im->config);
+  ConnectionGuard* guard = im->guard.get();
+  im->svr.new_task_queue = [threads, guard] {
+    return new GuardedQueue(static_cast<std::size_t>(threads), *guard);
+  };
   im->svr.set_payload_max_length(im->config.max_body_bytes);
   im->svr.set_keep_alive_max_count(1000);
   // Headers and body go out in separate writes: without TCP_NODELAY the body
   // waits for the client's delayed ACK (40 ms) whenever Nagle holds it back.
   im->svr.set_tcp_nodelay(true);
-  im->svr.Get(R"(/api/.*)", [im](const httplib::Request& q, httplib::Response& r) { im->api(q, r); });
-  im->svr.Post(R"(/api/.*)", [im](const httplib::Request& q, httplib::Response& r) { im->api(q, r); });
+  im->svr.set_pre_routing_handler(
+      [im](const httplib::Request& q, httplib::Response& r) { return im->preroute(q, r); });
+  // Called once a response is written: the next request's time starts.
+  im->svr.set_logger([guard](const httplib::Request&, const httplib::Response&) {
+    guard->ready_for_request();
+  });
+  const auto with_body = [im](const httplib::Request& q, httplib::Response& r,
+                              const httplib::ContentReader& read) { im->api_with_body(q, r, read); };
+  const auto static_only = [im](const httplib::Request& q, httplib::Response& r,
+                                const httplib::ContentReader&) {
+    ApiResponse a = error_response(405, "MethodNotAllowed", "static files are read with GET");
+    a.headers["Allow"] = "GET, HEAD";
+    im->guard->responding();
+    send(r, std::move(a));
+    im->log(q, 405, 0, "-");
+  };
+  im->svr.Get(R"(/api/.*)", [im](const httplib::Request& q, httplib::Response& r) { im->api(q, r, {}); });
+  for (const char* pattern : {R"(/api/.*)", R"(/.*)"}) {
+    const bool api = pattern[1] == 'a';
+    const httplib::Server::HandlerWithContentReader h = api ? httplib::Server::HandlerWithContentReader(with_body)
+                                                            : httplib::Server::HandlerWithContentReader(static_only);
+    im->svr.Post(pattern, h);
+    im->svr.Put(pattern, h);
+    im->svr.Patch(pattern, h);
+    im->svr.Delete(pattern, h);
+  }
   im->svr.Get(R"(/.*)", [im](const httplib::Request& q, httplib::Response& r) {
     auto t0 = std::chrono::steady_clock::now();
     im->static_file(q, r);
-    im->log(q, r.status,
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
-            "-");
+    im->guard->responding();
+    im->log(q, r.status, im->ms_since(t0), "-");
   });
   // Errors produced by httplib itself (413 over the body limit, 400 malformed
   // request, 404 for unrouted methods) get the same JSON error shape.
   im->svr.set_error_handler([](const httplib::Request&, httplib::Response& res) {
-    if (!res.body.empty()) return;
+    if (!res.body.empty() || res.content_provider_) return;
     std::string code = res.status == 413 ? "PayloadTooLarge"
                        : res.status == 404 ? "NotFound"
                        : res.status == 400 ? "BadRequest"
@@ -328,6 +686,7 @@ int Server::bind() {
     throw std::runtime_error("cannot bind " + impl_->options.bind + ":" +
                              std::to_string(impl_->options.port));
   enlarge_listen_backlog(port);
+  impl_->guard->start(port);
   return port;
 }
 
