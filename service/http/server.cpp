@@ -4,6 +4,7 @@
 #include <httplib.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -311,13 +312,35 @@ class GuardedQueue : public httplib::TaskQueue {
 // next request, so a refused request's unread body would be parsed (and
 // buffered, line by line) as headers. A content provider that reports failure
 // once it has written the whole body makes httplib close the connection.
+//
+// The client may still be sending the body it announced, and a close with
+// unread data resets the connection: a client that reads its answer only
+// after sending (httplib's does) would lose it. So the connection is half-
+// closed and what arrives is read and discarded for up to 2 s first (as
+// nginx's lingering close): memory stays flat, the thread is held 2 s at most.
+void linger(int fd) {
+  ::shutdown(fd, SHUT_WR);
+  const auto end = Clock::now() + std::chrono::seconds(2);
+  char buf[65536];
+  for (;;) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
+    if (left <= 0) break;
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left)) <= 0) break;
+    const ssize_t n = ::recv(fd, buf, sizeof buf, MSG_DONTWAIT);
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) break;
+  }
+}
+
 void send_and_close(httplib::Response& res, ApiResponse&& a) {
   res.status = a.status;
   for (const auto& [k, v] : a.headers) res.set_header(k, v);
   auto body = std::make_shared<std::string>(std::move(a.body));
   res.set_content_provider(body->size(), a.content_type,
                            [body](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-                             sink.write(body->data() + offset, length);
+                             if (sink.write(body->data() + offset, length) && t_conn)
+                               linger(t_conn->watch_fd);
                              return false;
                            });
 }
@@ -493,14 +516,7 @@ struct Server::Impl {
       refuse(req, res, error_response(400, "BadRequest", "HTTP/2 is not served"));
       return HR::Handled;
     }
-    if (!chunked && length == 0) {
-      // httplib reads a POST, PUT or PATCH without a length until the client
-      // closes: a request without a body must say Content-Length: 0.
-      if (!has_length && req.method != "DELETE" && body_method) {
-        refuse(req, res, error_response(411, "LengthRequired",
-                                        "send Content-Length or Transfer-Encoding: chunked"));
-        return HR::Handled;
-      }
+    if (!chunked && length == 0) {  // no body (RFC 9112 6.3: neither header means none)
       guard->serving();
       return HR::Unhandled;
     }
@@ -553,6 +569,10 @@ struct Server::Impl {
   // counted as it arrives, then dispatched.
   void api_with_body(const httplib::Request& req, httplib::Response& res,
                      const httplib::ContentReader& read) {
+    // Without Content-Length and Transfer-Encoding a request has no body;
+    // httplib would read one until the client closes (curl -X POST hung).
+    if (!req.has_header("Content-Length") && !req.has_header("Transfer-Encoding"))
+      return api(req, res, {});
     std::string body;
     bool over = false;
     const std::size_t limit = config.max_body_bytes;

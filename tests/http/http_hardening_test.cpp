@@ -379,6 +379,26 @@ TEST_F(HttpHardeningTest, WrongMethodsAre405WithAllow) {
   EXPECT_EQ(json::parse(post_static->body)["code"], "MethodNotAllowed");
 }
 
+// A POST with neither Content-Length nor Transfer-Encoding has no body (RFC
+// 9112 6.3), as `curl -X POST` sends it: httplib read it until the client
+// closed. Answered at once now, and the connection stays usable.
+TEST_F(HttpHardeningTest, PostWithoutLengthHasNoBody) {
+  start(json::object());
+  const int fd = connect_from("127.0.0.1", port_);
+  ASSERT_GE(fd, 0);
+  const std::string req = std::string("POST /api/v1/uploads?name=x HTTP/1.1\r\nHost: t\r\nAuthorization: Bearer ") +
+                          kAnalystToken + "\r\n\r\n";
+  for (int i = 0; i < 2; ++i) {
+    send_all(fd, req);
+    const auto t0 = Clock::now();
+    const std::string r = read_some(fd, 3000);
+    EXPECT_EQ(status_of(r), 400) << r;
+    EXPECT_NE(r.find("empty upload"), std::string::npos) << r;
+    EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 1.0);
+  }
+  ::close(fd);
+}
+
 // Finding 9: the auth scheme is case-insensitive (RFC 9110 11.1).
 TEST_F(HttpHardeningTest, LowercaseBearerSchemeIsAccepted) {
   start(json::object());
