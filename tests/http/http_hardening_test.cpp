@@ -214,6 +214,20 @@ TEST_F(HttpHardeningTest, ChunkedUploadWithoutTokenIsRefusedBeforeItsBodyIsRead)
   EXPECT_LT(s, 15.0);
 }
 
+// An analyst's upload of `file` in chunks of `chunk` bytes; the raw answer.
+std::string upload_chunked(int port, const std::string& file, std::size_t chunk) {
+  const int fd = connect_from("127.0.0.1", port);
+  if (fd < 0) return "";
+  send_all(fd, std::string("POST /api/v1/uploads?name=trip_utf8.csv HTTP/1.1\r\nHost: t\r\n"
+                           "Authorization: Bearer ") +
+                   kAnalystToken +
+                   "\r\nTransfer-Encoding: chunked\r\nContent-Type: application/octet-stream\r\n\r\n" +
+                   chunked(file, chunk));
+  const std::string r = read_some(fd, 10000);
+  ::close(fd);
+  return r;
+}
+
 // Finding 1, with a token: a chunked body over max_body_bytes was taken whole
 // (the limit looked at Content-Length only) and ingested. Now 413, nothing
 // stored; the same file within the limit, chunked, is ingested.
@@ -222,30 +236,14 @@ TEST_F(HttpHardeningTest, ChunkedUploadOverTheLimitIs413AndStoresNothing) {
   ASSERT_GT(file.size(), 4096u);
   start({{"max_body_bytes", 4096}});
   for (std::size_t chunk : {std::size_t(1000), std::size_t(1) << 16}) {
-    const int fd = connect_from("127.0.0.1", port_);
-    ASSERT_GE(fd, 0);
-    send_all(fd, std::string("POST /api/v1/uploads?name=trip_utf8.csv HTTP/1.1\r\nHost: t\r\n"
-                             "Authorization: Bearer ") +
-                     kAnalystToken +
-                     "\r\nTransfer-Encoding: chunked\r\nContent-Type: application/octet-stream\r\n\r\n" +
-                     chunked(file, chunk));
-    const std::string r = read_some(fd, 5000);
-    ::close(fd);
+    const std::string r = upload_chunked(port_, file, chunk);
     EXPECT_EQ(status_of(r), 413) << r.substr(0, 300);
     EXPECT_NE(r.find("PayloadTooLarge"), std::string::npos);
   }
   EXPECT_EQ(trips_stored(), 0);
 
   start({{"max_body_bytes", 1 << 20}});
-  const int fd = connect_from("127.0.0.1", port_);
-  ASSERT_GE(fd, 0);
-  send_all(fd, std::string("POST /api/v1/uploads?name=trip_utf8.csv HTTP/1.1\r\nHost: t\r\n"
-                           "Authorization: Bearer ") +
-                   kAnalystToken +
-                   "\r\nTransfer-Encoding: chunked\r\nContent-Type: application/octet-stream\r\n\r\n" +
-                   chunked(file, 1000));
-  const std::string r = read_some(fd, 10000);
-  ::close(fd);
+  const std::string r = upload_chunked(port_, file, 1000);
   EXPECT_EQ(status_of(r), 201) << r.substr(0, 300);
   EXPECT_EQ(trips_stored(), 1);
 }
@@ -356,26 +354,18 @@ TEST_F(HttpHardeningTest, SlowBodyIsCutOffAtTheBodyDeadline) {
 TEST_F(HttpHardeningTest, WrongMethodsAre405WithAllow) {
   start(json::object());
   httplib::Client c("127.0.0.1", port_);
-  auto put = c.Put("/api/v1/health", analyst(), "", "application/json");
-  ASSERT_TRUE(put);
-  EXPECT_EQ(put->status, 405);
-  EXPECT_EQ(put->get_header_value("Allow"), "GET, HEAD");
-  auto del = c.Delete("/api/v1/uploads", analyst());
-  ASSERT_TRUE(del);
-  EXPECT_EQ(del->status, 405);
-  EXPECT_EQ(del->get_header_value("Allow"), "POST");
-  auto get = c.Get("/api/v1/uploads", analyst());
-  ASSERT_TRUE(get);
-  EXPECT_EQ(get->status, 405);
-  EXPECT_EQ(get->get_header_value("Allow"), "POST");
-  auto rescore = c.Delete("/api/v1/rescore", analyst());
-  ASSERT_TRUE(rescore);
-  EXPECT_EQ(rescore->status, 405);
-  EXPECT_EQ(rescore->get_header_value("Allow"), "GET, HEAD, POST");
+  auto expect_405 = [](const httplib::Result& r, const char* allow, const char* what) {
+    ASSERT_TRUE(r) << what;
+    EXPECT_EQ(r->status, 405) << what;
+    EXPECT_EQ(r->get_header_value("Allow"), allow) << what;
+  };
+  expect_405(c.Put("/api/v1/health", analyst(), "", "application/json"), "GET, HEAD", "PUT health");
+  expect_405(c.Delete("/api/v1/uploads", analyst()), "POST", "DELETE uploads");
+  expect_405(c.Get("/api/v1/uploads", analyst()), "POST", "GET uploads");
+  expect_405(c.Delete("/api/v1/rescore", analyst()), "GET, HEAD, POST", "DELETE rescore");
   auto post_static = c.Post("/index.html", "x", "text/plain");
+  expect_405(post_static, "GET, HEAD", "POST a static file");
   ASSERT_TRUE(post_static);
-  EXPECT_EQ(post_static->status, 405);
-  EXPECT_EQ(post_static->get_header_value("Allow"), "GET, HEAD");
   EXPECT_EQ(json::parse(post_static->body)["code"], "MethodNotAllowed");
 }
 
