@@ -22,6 +22,7 @@
 #include <memory>
 #include <mutex>
 #include <shared_mutex>
+#include <string_view>
 #include <thread>
 #include <unordered_map>
 
@@ -134,11 +135,13 @@ std::int64_t ticks(Clock::time_point t) { return t.time_since_epoch().count(); }
 constexpr std::int64_t kNoDeadline = INT64_MAX;
 
 struct Conn {
+  int fd = -1;        // httplib's descriptor of the socket (only its own worker may touch it)
   int watch_fd = -1;  // a dup of the socket: shutdown() through it can never hit a reused number
   ino_t ino = 0;
   std::string client;  // peer address
   std::atomic<std::int64_t> deadline{kNoDeadline};  // Clock ticks; written by the worker
   bool refused = false;                              // over the per-client cap
+  bool closing = false;  // answered with send_and_close: no further request
   // The worker thread's own bookkeeping.
   Clock::time_point request_end{}, paused_at{};
 };
@@ -192,6 +195,7 @@ class ConnectionGuard {
           ::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &plen) != 0)
         continue;
       auto c = std::make_shared<Conn>();
+      c->fd = fd;
       c->watch_fd = ::fcntl(fd, F_DUPFD_CLOEXEC, 0);
       if (c->watch_fd < 0) return nullptr;
       c->ino = st.st_ino;
@@ -287,6 +291,81 @@ class ConnectionGuard {
   std::thread watcher_;
 };
 
+// httplib reads a request line and header lines with no bound on a line:
+// "GET /" followed by endless bytes without a newline was buffered whole
+// (200 MiB sent, the server's RSS 200 MB more). Before httplib reads a
+// request, the gate waits, peeking, until the kernel holds the request's
+// complete head (up to the blank line); kMaxHead bytes without one are
+// answered 431 and the connection is closed.
+constexpr std::size_t kMaxHead = 32 * 1024;
+constexpr int kKeepAliveS = 5;  // an idle kept-alive connection is closed after this
+enum class Head { kReady, kGone, kTooLarge, kTimeout };
+
+Head wait_for_head(int fd, Clock::time_point until) {
+  static thread_local std::unique_ptr<char[]> buf(new char[kMaxHead]);
+  for (;;) {
+    const ssize_t n = ::recv(fd, buf.get(), kMaxHead, MSG_PEEK | MSG_DONTWAIT);
+    if (n == 0) return Head::kGone;
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return Head::kGone;
+    if (n > 0) {
+      const std::string_view seen(buf.get(), static_cast<std::size_t>(n));
+      if (seen.find("\r\n\r\n") != std::string_view::npos ||
+          seen.find("\n\n") != std::string_view::npos)
+        return Head::kReady;
+      if (static_cast<std::size_t>(n) >= kMaxHead) return Head::kTooLarge;
+    }
+    const auto now = Clock::now();
+    if (now >= until) return Head::kTimeout;
+    if (n > 0) {  // part of a head: poll() would return at once, so wait a little
+      std::this_thread::sleep_for(std::min<Clock::duration>(until - now, std::chrono::milliseconds(10)));
+    } else {
+      pollfd p{fd, POLLIN, 0};
+      const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count();
+      ::poll(&p, 1, static_cast<int>(std::min<long long>(ms + 1, 60000)));
+    }
+  }
+}
+
+// Ends httplib's reading of a connection, on the connection's own worker
+// thread: shutdown() alone does not (Linux still returns the data already
+// queued, and httplib read a 64 MiB line after a 431, one byte at a time).
+// httplib's descriptor number is pointed at a socket pair end whose peer is
+// closed: reads see the end at once, the number is never free for reuse, and
+// the socket itself is closed with watch_fd when the job ends.
+void cut_off(Conn& c) {
+  ::shutdown(c.watch_fd, SHUT_RDWR);
+  int sv[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) return;
+  ::close(sv[1]);
+  ::dup3(sv[0], c.fd, O_CLOEXEC);
+  ::close(sv[0]);
+}
+
+// Waits for the head of the connection's next request (see above); false
+// when the connection was closed instead (too large a head, or idle until
+// `until`).
+bool gate_next_request(Conn& c, Clock::time_point until, bool close_when_idle) {
+  switch (wait_for_head(c.watch_fd, until)) {
+    case Head::kReady:
+      return true;
+    case Head::kGone:
+      return false;
+    case Head::kTimeout:
+      if (close_when_idle) cut_off(c);
+      return !close_when_idle;
+    case Head::kTooLarge:
+      break;
+  }
+  const std::string body = R"({"code":"HeaderTooLarge","message":"request line and headers over )" +
+                           std::to_string(kMaxHead) + R"( bytes"})";
+  const std::string msg =
+      "HTTP/1.1 431 Request Header Fields Too Large\r\nContent-Type: application/json\r\n"
+      "Connection: close\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+  (void)!::send(c.watch_fd, msg.data(), msg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+  cut_off(c);
+  return false;
+}
+
 // httplib's thread pool, each connection's job run under the guard.
 class GuardedQueue : public httplib::TaskQueue {
  public:
@@ -295,6 +374,10 @@ class GuardedQueue : public httplib::TaskQueue {
     std::shared_ptr<Conn> c = guard_.adopt();
     pool_.enqueue([this, c, fn = std::move(fn)] {
       t_conn = c.get();
+      // The first request's head, within the header deadline (the watcher
+      // closes a connection past it).
+      if (c && !c->refused)
+        gate_next_request(*c, Clock::time_point(Clock::duration(c->deadline.load())), false);
       fn();  // serves the connection and closes its socket
       t_conn = nullptr;
       if (c) guard_.release(c);
@@ -339,6 +422,7 @@ void send_and_close(httplib::Response& res, ApiResponse&& a) {
   auto body = std::make_shared<std::string>(std::move(a.body));
   res.set_content_provider(body->size(), a.content_type,
                            [body](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                             if (t_conn) t_conn->closing = true;
                              if (sink.write(body->data() + offset, length) && t_conn)
                                linger(t_conn->watch_fd);
                              return false;
@@ -638,14 +722,22 @@ Server::Server(ServerOptions options, ServerConfig config, Router router)
   };
   im->svr.set_payload_max_length(im->config.max_body_bytes);
   im->svr.set_keep_alive_max_count(1000);
+  im->svr.set_keep_alive_timeout(kKeepAliveS);
   // Headers and body go out in separate writes: without TCP_NODELAY the body
   // waits for the client's delayed ACK (40 ms) whenever Nagle holds it back.
   im->svr.set_tcp_nodelay(true);
   im->svr.set_pre_routing_handler(
       [im](const httplib::Request& q, httplib::Response& r) { return im->preroute(q, r); });
   // Called once a response is written: the next request's time starts.
-  im->svr.set_logger([guard](const httplib::Request&, const httplib::Response&) {
+  // Called once a response is written: the next request's time starts, and
+  // on a connection kept alive its head is awaited through the gate, for as
+  // long as httplib keeps an idle connection (5 s, its default).
+  im->svr.set_logger([guard](const httplib::Request& req, const httplib::Response& res) {
     guard->ready_for_request();
+    const bool kept = res.get_header_value("Connection") != "close" &&
+                      (req.version != "HTTP/1.0" || req.get_header_value("Connection") == "Keep-Alive");
+    if (t_conn && !t_conn->closing && kept)
+      gate_next_request(*t_conn, Clock::now() + std::chrono::seconds(kKeepAliveS), true);
   });
   const auto with_body = [im](const httplib::Request& q, httplib::Response& r,
                               const httplib::ContentReader& read) { im->api_with_body(q, r, read); };

@@ -228,6 +228,33 @@ std::string upload_chunked(int port, const std::string& file, std::size_t chunk)
   return r;
 }
 
+// httplib buffered a request line without a newline whole, before any
+// handler: "GET /" and 200 MiB of 'a' grew the server by 200 MB. A head over
+// 32 KiB is 431 now, on a new connection and on one kept alive after a
+// request, and the memory stays flat.
+TEST_F(HttpHardeningTest, EndlessRequestLineIs431AndBuffersNothing) {
+  start(json::object());
+  const std::size_t rss0 = rss_bytes();
+  for (bool after_a_request : {false, true}) {
+    const int fd = connect_from("127.0.0.1", port_);
+    ASSERT_GE(fd, 0);
+    if (after_a_request) {
+      send_all(fd, "GET /api/v1/health HTTP/1.1\r\nHost: t\r\n\r\n");
+      EXPECT_EQ(status_of(read_some(fd, 3000)), 200);
+    }
+    std::string r;
+    std::thread reader([&] { r = read_some(fd, 10000); });
+    send_all(fd, "GET /");
+    const std::string junk(1 << 20, 'a');
+    for (int i = 0; i < 64 && send_all(fd, junk); ++i) {
+    }
+    reader.join();
+    ::close(fd);
+    EXPECT_EQ(status_of(r), 431) << after_a_request << ": " << r.substr(0, 200);
+  }
+  EXPECT_LT(rss_bytes() - std::min(rss0, rss_bytes()), 32u << 20);
+}
+
 // Finding 1, with a token: a chunked body over max_body_bytes was taken whole
 // (the limit looked at Content-Length only) and ingested. Now 413, nothing
 // stored; the same file within the limit, chunked, is ingested.
