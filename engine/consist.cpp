@@ -121,6 +121,21 @@ void finish(Consist& c, int unit_size) {
   }
 }
 
+std::string fmt_int(double x) { return std::to_string(static_cast<long long>(std::llround(x))); }
+
+// Throws when a train of `vehicles`, `mass_kg`, `length_m` exceeds a whole-train limit.
+void check_limits(std::size_t vehicles, double mass_kg, double length_m, const std::string& what) {
+  if (vehicles > static_cast<std::size_t>(kMaxTrainVehicles))
+    throw FormationLimitError(what + " " + std::to_string(vehicles) + " vehicles, over the limit of " +
+                         std::to_string(kMaxTrainVehicles));
+  if (!(mass_kg <= kMaxTrainMassKg))
+    throw FormationLimitError(what + " " + fmt_int(mass_kg / 1000.0) + " t, over the limit of " +
+                         fmt_int(kMaxTrainMassKg / 1000.0) + " t");
+  if (!(length_m <= kMaxTrainLengthM))
+    throw FormationLimitError(what + " " + fmt_int(length_m) + " m long, over the limit of " +
+                         fmt_int(kMaxTrainLengthM) + " m");
+}
+
 ConsistVehicle make_vehicle(const VehicleType& t, bool loaded) {
   ConsistVehicle v;
   v.type = &t;
@@ -164,6 +179,7 @@ Consist parse_formation(std::string_view formation, const Catalogue& catalogue,
     }
   }
   Consist c;
+  double mass_kg = 0.0, length_m = 0.0;
   for (std::size_t p = 0; p < parts.size(); ++p) {
     const Term term = parse_term(parts[p]);
     const VehicleType* t = catalogue.find(term.id);
@@ -175,7 +191,13 @@ Consist parse_formation(std::string_view formation, const Catalogue& catalogue,
       c.vehicles.back().mass_kg += t->tare_kg;
       continue;
     }
-    for (int k = 0; k < term.count; ++k) c.vehicles.push_back(make_vehicle(*t, options.loaded));
+    const ConsistVehicle v = make_vehicle(*t, options.loaded);
+    check_limits(c.vehicles.size() + static_cast<std::size_t>(term.count),
+                 mass_kg + term.count * v.mass_kg, length_m + term.count * v.length_m,
+                 "formation: term \"" + strip_spaces(parts[p]) + "\" makes the train");
+    mass_kg += term.count * v.mass_kg;
+    length_m += term.count * v.length_m;
+    c.vehicles.insert(c.vehicles.end(), static_cast<std::size_t>(term.count), v);
   }
   if (c.vehicles.empty()) throw FormationError("formation: no vehicles");
   finish(c, options.unit_size);
@@ -193,6 +215,13 @@ Consist equivalent_consist(const HeaderFacts& facts, const Catalogue& catalogue)
   // gives the mass and length. C80 is the Daqin heavy-haul wagon (lkj-records.md).
   const VehicleType* wagon = catalogue.find("C80");
   if (!wagon) throw FormationError("equivalent consist: catalogue has no C80 wagon");
+  const int locos = facts.cars > kDistributedPowerAboveCars ? 2 : 1;
+  check_limits(static_cast<std::size_t>(facts.cars) + static_cast<std::size_t>(locos),
+               tonnes_to_kg(facts.gross_t) + locos * loco->tare_kg,
+               (facts.length_units > 0.0 ? facts.length_units * kMetresPerLengthUnit
+                                         : facts.cars * wagon->length_m) +
+                   locos * loco->length_m,
+               "equivalent consist: the header makes the train");
 
   // 总重 is the trailing load (locomotives excluded), 计长 the wagons' length units.
   ConsistVehicle w = make_vehicle(*wagon, true);

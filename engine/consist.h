@@ -39,6 +39,17 @@ struct Consist {
   std::vector<double> centre_offsets_m() const;
 };
 
+// Whole-train limits (docs/scenario.md, "Formation limits"): the heaviest and
+// longest trains ever run are about 100,000 t, 682 wagons + 8 locomotives and
+// 7.3 km (BHP Iron Ore, 2001; ltd-model.md: "100,000 t+, over 1,000
+// vehicles"). A formation or an equivalent consist beyond twice those figures
+// is no train: parse_formation and equivalent_consist refuse it, checked term
+// by term before any vehicle is built, so a hostile "99999*C80" x 12 costs
+// nothing.
+inline constexpr int kMaxTrainVehicles = 2000;
+inline constexpr double kMaxTrainMassKg = 2.0e8;   // 200,000 t, locomotives included
+inline constexpr double kMaxTrainLengthM = 30000.0;  // 30 km: 2,000 vehicles of 15 m
+
 struct FormationOptions {
   int unit_size = 1;   // wagons per drawbar unit (1 = all couplers)
   bool loaded = true;  // wagons at rated load
@@ -48,10 +59,15 @@ class FormationError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+// A formation (or header facts) beyond a whole-train limit: no real train.
+class FormationLimitError : public FormationError {
+ public:
+  using FormationError::FormationError;
+};
 
 // Parse "HXD1 + C80×105 + HXD1 + C80×105 + EOT" or "2*HXD1 + 105*C80B";
 // "×", "x", "X" and "*" accepted on either side. Throws FormationError naming
-// the offending term.
+// the offending term, or the whole-train limit a term exceeds.
 Consist parse_formation(std::string_view formation, const Catalogue& catalogue,
                         const FormationOptions& options = {});
 
@@ -65,7 +81,8 @@ Consist coarse_consist(const Consist& fine, int wagons_per_mass);
 
 // An equivalent consist from LKJ header facts when no formation is known:
 // gross tonnes (总重), cars (辆数), length units (计长, 1 unit = 11 m) and payload
-// (载重). Locomotive type from the header when known.
+// (载重). Locomotive type from the header when known. Throws FormationError
+// beyond the whole-train limits.
 struct HeaderFacts {
   double gross_t = 0.0;
   int cars = 0;

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <cstdio>
 #include <cmath>
 #include <initializer_list>
 #include <limits>
@@ -63,6 +65,13 @@ std::string fmt(double x) {
   s.erase(s.find_last_not_of('0') + 1);
   if (!s.empty() && s.back() == '.') s.pop_back();
   return s;
+}
+
+// Compact form of a possibly huge count ("2e+08", "1e+306").
+std::string sci(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
 }
 
 double in_range(double x, const std::string& path, Range r) {
@@ -234,8 +243,12 @@ Scenario parse_scenario(const json& j, const Catalogue& catalogue) {
   FormationOptions fo;
   if (const json* u = find(j, "unit_size")) {
     if (!u->is_number_integer()) fail("unit_size", "must be an integer");
-    fo.unit_size = u->get<int>();
-    if (fo.unit_size < 1 || fo.unit_size > 10) fail("unit_size", "must be within 1..10");
+    // Read wide and range-check before narrowing: 4294967297 must not wrap to 1.
+    const std::int64_t n = u->is_number_unsigned() && u->get<std::uint64_t>() > 10
+                               ? std::int64_t{11}
+                               : u->get<std::int64_t>();
+    if (n < 1 || n > 10) fail("unit_size", "must be within 1..10");
+    fo.unit_size = static_cast<int>(n);
   }
   fo.loaded = boolean(j, "loaded", "", true);
   try {
@@ -300,6 +313,15 @@ Scenario parse_scenario(const json& j, const Catalogue& catalogue) {
   if (s.options.integrator != "newmark" && s.options.integrator != "rk4")
     fail("integrator", "must be \"newmark\" or \"rk4\"");
   s.options.dt_s = number(j, "dt_s", "", default_dt_s(s.options.integrator), {0.0, 0.1, true});
+  // Bounded work: the step count and the head trace are capped (docs/scenario.md,
+  // "Limits"), so dt_s 1e-300 is refused here instead of running for ever.
+  if (s.duration_s / s.options.dt_s > kMaxScenarioSteps)
+    fail("dt_s", "gives " + sci(s.duration_s / s.options.dt_s) + " steps for duration_s " +
+                     fmt(s.duration_s) + ", over the limit of " + sci(kMaxScenarioSteps) +
+                     " (raise dt_s or shorten duration_s)");
+  if (s.duration_s / s.sample_s > kMaxScenarioSamples)
+    fail("sample_s", "gives " + sci(s.duration_s / s.sample_s) + " head samples for duration_s " +
+                         fmt(s.duration_s) + ", over the limit of " + sci(kMaxScenarioSamples));
   if (const json* so = find(j, "solver")) {
     require_object(*so, "solver");
     check_keys(*so, "solver", {"tolerance_n", "max_iterations", "newmark_beta", "newmark_gamma"});

@@ -32,6 +32,12 @@ struct Scenario {
   std::vector<ScenarioControl> controls;  // sorted by t_s
 };
 
+// Work bounds of one scenario: duration_s / dt_s steps (2e8 = the longest
+// duration, 1e6 s, at the default Newmark step) and duration_s / sample_s head
+// samples.
+inline constexpr double kMaxScenarioSteps = 2e8;
+inline constexpr double kMaxScenarioSamples = 1e6;
+
 // Validates and converts; throws std::invalid_argument naming the field, e.g.
 // "controls[2].t_s: must be >= 0".
 Scenario parse_scenario(const nlohmann::json& scenario, const Catalogue& catalogue);

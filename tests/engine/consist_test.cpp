@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 namespace ltd::engine {
 namespace {
 
@@ -61,6 +63,58 @@ TEST(Formation, ErrorsNameTheTerm) {
   EXPECT_THROW(parse_formation("HXD1 + 0*C80", cat()), FormationError);
   EXPECT_THROW(parse_formation("2*HXD1*3", cat()), FormationError);
   EXPECT_THROW(parse_formation("EOT + C80", cat()), FormationError);
+}
+
+// Whole-train limits: a formation of twelve 99999-wagon terms (1.2 M wagons)
+// is refused at its first term, before a vehicle is built, and quickly; the
+// largest real trains still parse.
+TEST(Formation, WholeTrainLimits) {
+  std::string hostile = "HXD1";
+  for (int i = 0; i < 12; ++i) hostile += " + 99999*C80";
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    parse_formation(hostile, cat());
+    FAIL() << "accepted " << hostile;
+  } catch (const FormationError& e) {
+    EXPECT_NE(std::string(e.what()).find("100000 vehicles, over the limit of 2000"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.5);
+  // Mass: 1,900 loaded C80 = 190,000 t + locomotives is within; 2,000 vehicles of
+  // 100 t plus locomotives exceeds 200,000 t before the vehicle count does.
+  EXPECT_NO_THROW(parse_formation("HXD1 + 1900*C80", cat()));
+  try {
+    parse_formation("4*HXD1 + 1996*C80", cat());
+    FAIL();
+  } catch (const FormationError& e) {
+    EXPECT_NE(std::string(e.what()).find("over the limit of 200000 t"), std::string::npos)
+        << e.what();
+  }
+  // The 30,000 t "1+1+1+1" of ltd-model.md is far inside.
+  EXPECT_NO_THROW(parse_formation(
+      "2*HXD1 + 105*C80B + 2*HXD1 + 105*C80B + 2*HXD1 + 105*C80B + SS4G", cat()));
+}
+
+TEST(EquivalentConsist, WholeTrainLimits) {
+  HeaderFacts f;
+  f.cars = 100;
+  f.gross_t = 1e29;  // a 总重 no train has
+  try {
+    equivalent_consist(f, cat());
+    FAIL();
+  } catch (const FormationError& e) {
+    EXPECT_NE(std::string(e.what()).find("over the limit of 200000 t"), std::string::npos)
+        << e.what();
+  }
+  f.gross_t = 10000.0;
+  f.cars = 1'000'000;
+  EXPECT_THROW(equivalent_consist(f, cat()), FormationError);
+  f.cars = 100;
+  f.length_units = 1e9;  // 11,000,000 km of 计长
+  EXPECT_THROW(equivalent_consist(f, cat()), FormationError);
+  f.length_units = 120.0;
+  EXPECT_EQ(equivalent_consist(f, cat()).vehicles.size(), 101u);
 }
 
 TEST(Formation, CentreOffsets) {

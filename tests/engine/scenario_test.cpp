@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -90,6 +91,20 @@ TEST(Scenario, ValidationNamesTheField) {
       {"missing line", [](json& j) { j.erase("line"); }, "line: is required"},
       {"integrator", [](json& j) { j["integrator"] = "euler"; }, "integrator: must be"},
       {"dt", [](json& j) { j["dt_s"] = 0.0; }, "dt_s: must be > 0"},
+      // Bounded work: a tiny step is refused at once, not run for ever.
+      {"dt too small for the duration", [](json& j) { j["dt_s"] = 1e-300; },
+       "dt_s: gives 9e+301 steps for duration_s 90, over the limit of 2e+08"},
+      {"head trace too dense", [](json& j) { j["sample_s"] = 1e-9; },
+       "sample_s: gives 9e+10 head samples"},
+      // Read wide before narrowing: 2^32 + 1 must not wrap to 1.
+      {"unit_size wraps", [](json& j) { j["unit_size"] = 4294967297LL; },
+       "unit_size: must be within 1..10"},
+      {"unit_size huge unsigned", [](json& j) { j["unit_size"] = 18446744073709551615ULL; },
+       "unit_size: must be within 1..10"},
+      {"unit_size negative", [](json& j) { j["unit_size"] = -3; },
+       "unit_size: must be within 1..10"},
+      {"whole-train limit", [](json& j) { j["formation"] = "HXD1 + 99999*C80 + 99999*C80"; },
+       "formation: formation: term \"99999*C80\" makes the train 100000 vehicles"},
       {"duration", [](json& j) { j.erase("duration_s"); }, "duration_s: is required"},
       {"typo", [](json& j) { j["durration_s"] = 5; }, "durration_s: unknown field"},
       {"pipe pressure", [](json& j) { j["brake"] = {{"pipe_kpa", 900}}; },
@@ -230,6 +245,34 @@ TEST(SimulateCommand, RunsAndReportsErrors) {
   EXPECT_EQ(run_cli("simulate", &out, &err), 2);  // --scenario is required
   EXPECT_EQ(run_cli("simulate --help", &out, &err), 0);
   EXPECT_NE(out.find("--scenario"), std::string::npos);
+}
+
+// The hostile inputs of a batch-stalling export, given to the commands: refused
+// with the reason in well under a second, nothing run.
+TEST(SimulateCommand, RefusesUnboundedWorkQuickly) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string f = (dir / "ltd_sim_hostile.json").string();
+  std::string formation = "HXD1";
+  for (int i = 0; i < 12; ++i) formation += " + 99999*C80";
+  json j = small_scenario();
+  j["formation"] = formation;
+  std::ofstream(f) << j.dump();
+  std::string out, err;
+  auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_cli("simulate --scenario " + f, &out, &err), 3);
+  EXPECT_NE(err.find("over the limit of 2000"), std::string::npos) << err;
+  j = small_scenario();
+  j["dt_s"] = 1e-300;
+  std::ofstream(f) << j.dump();
+  EXPECT_EQ(run_cli("simulate --scenario " + f, &out, &err), 3);
+  EXPECT_NE(err.find("dt_s: gives"), std::string::npos) << err;
+  // `score --formation` refuses it before opening a trip (usage error, exit 2).
+  EXPECT_EQ(run_cli("score --db " + (dir / "ltd_sim_none.db").string() + " --formation \"" +
+                        formation + "\"",
+                    &out, &err),
+            2);
+  EXPECT_NE(err.find("over the limit of 2000"), std::string::npos) << err;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
 }
 
 }  // namespace
