@@ -17,6 +17,7 @@
 #include <span>
 
 #include "ingest/columns.h"
+#include "ingest/encoding.h"
 #include "service/store/sha256.h"
 
 namespace ltd::ingest {
@@ -196,6 +197,30 @@ std::string base_name(const std::string& name) {
   return fn.empty() ? name : fn;
 }
 
+// Every stored text is valid UTF-8 (docs/store.md "File names"): each byte that
+// does not belong to well-formed UTF-8 becomes U+FFFD.
+std::string replace_invalid_utf8(std::string_view s) {
+  std::string out;
+  for (;;) {
+    const std::size_t bad = find_invalid_utf8(s);
+    if (bad == std::string_view::npos) break;
+    out.append(s.substr(0, bad)).append("\xEF\xBF\xBD");
+    s.remove_prefix(bad + 1);
+  }
+  out.append(s);
+  return out;
+}
+
+std::string hex_of(std::string_view s) {
+  static const char* digits = "0123456789abcdef";
+  std::string out;
+  for (unsigned char c : s) out.append({digits[c >> 4], digits[c & 15]});
+  return out;
+}
+
+// The file name as stored: base name, valid UTF-8.
+std::string stored_file_name(const std::string& name) { return replace_invalid_utf8(base_name(name)); }
+
 // 0-based file column holding `kind`, npos when the file has none.
 std::size_t column_index(const std::vector<std::string>& cols, Column kind) {
   for (std::size_t i = 0; i < cols.size(); ++i)
@@ -360,7 +385,7 @@ class StoreSink final : public RowSink {
       throw *same;
     try {
       store::Statement st = db_.prepare(kInsertFile);
-      st.bind(1, sha_).bind(2, base_name(name_)).bind(3, size_).bind(4, f.encoding);
+      st.bind(1, sha_).bind(2, stored_file_name(name_)).bind(3, size_).bind(4, f.encoding);
       st.bind(5, f.separator ? std::string_view(&f.separator, 1) : std::string_view(""))
           .bind(6, f.km_unit)
           .bind(7, columns_json(f.columns));
@@ -383,7 +408,15 @@ class StoreSink final : public RowSink {
       st.bind(20, h.payload_t).bind(21, h.loaded_cars).bind(22, h.empty_cars);
       st.bind(23, h.passenger_cars).bind(24, h.pipe_standard_kpa).bind(25, h.formation);
       st.bind(26, start_ms_).bind(27, end_ms_).bind(28, rows_);
-      st.bind(29, pairs_json(h.facts));
+      // A file name that was not UTF-8 is stored with U+FFFD; its bytes are kept here.
+      const std::string raw_name = base_name(name_);
+      if (find_invalid_utf8(raw_name) != std::string_view::npos) {
+        auto facts = h.facts;
+        facts.emplace_back("file_name_hex", hex_of(raw_name));
+        st.bind(29, pairs_json(facts));
+      } else {
+        st.bind(29, pairs_json(h.facts));
+      }
       st.run();
     } catch (const store::SqliteError& e) {
       if (!is_constraint(e)) throw;
