@@ -99,11 +99,12 @@ int run(const Opts& o) {
     out["source"] = "computed";
     out["stored"] = false;
     out["run_id"] = nullptr;
-    out["status"] = r.ok ? "ok" : "failed";
+    out["status"] = r.ok ? "ok" : r.quarantine.empty() ? "failed" : "quarantined";
     out["error"] = r.ok ? nlohmann::json(nullptr) : nlohmann::json(r.error);
     out["line"] = r.line_name.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.line_name);
     out["consist_source"] = r.consist_source;
-    out["analysis"] = r.ok ? nlohmann::json::parse(r.analysis_json) : nlohmann::json(nullptr);
+    out["analysis"] = r.analysis_json.empty() ? nlohmann::json(nullptr)
+                                              : nlohmann::json::parse(r.analysis_json);
   }
   if (o.json)
     std::cout << out.dump() << "\n";

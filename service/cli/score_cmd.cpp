@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/consist.h"
 #include "service/cli/command.h"
 #include "service/store/scoring_batch.h"
 
@@ -34,6 +35,9 @@ struct Opts {
 nlohmann::json summary_json(const ltd::store::BatchSummary& s) {
   nlohmann::json failures = nlohmann::json::array();
   for (const auto& [id, err] : s.failures) failures.push_back({{"trip_id", id}, {"error", err}});
+  nlohmann::json quarantined = nlohmann::json::array();
+  for (const auto& [id, why] : s.quarantined)
+    quarantined.push_back({{"trip_id", id}, {"reasons", why}});
   const auto& t = s.timings;
   return {{"run_id", s.run_id ? nlohmann::json(*s.run_id) : nlohmann::json(nullptr)},
           {"resumed", s.resumed},
@@ -48,6 +52,8 @@ nlohmann::json summary_json(const ltd::store::BatchSummary& s) {
           {"run_trips_failed", s.run_trips_failed},
           {"abandoned_runs", s.abandoned_runs},
           {"failures", failures},
+          {"trips_quarantined", s.trips_quarantined},
+          {"quarantined", quarantined},
           {"refresh",
            {{"refreshed", s.refreshed},
             {"refresh_id", s.refreshed ? nlohmann::json(s.refresh_id) : nlohmann::json(nullptr)},
@@ -71,7 +77,7 @@ int run(const Opts& o) {
   b.jobs = o.jobs;
   b.rebuild = o.rebuild;
   b.refresh_only = o.refresh_only;
-  b.engine_version = std::string("ltdscore ") + LTD_VERSION;
+  b.engine_version = LTD_VERSION;  // the API's rescore passes the same (one parameter hash)
   b.context.line_name = o.line;
   b.context.formation = o.formation;
   b.stop_after = o.stop_after;
@@ -86,6 +92,9 @@ int run(const Opts& o) {
   }
   try {
     if (!o.shard.empty()) std::tie(b.shard_index, b.shard_count) = parse_shard(o.shard);
+    // Refused before any trip is loaded (the whole-train limits, docs/scenario.md "Limits").
+    if (!o.formation.empty())
+      (void)ltd::engine::parse_formation(o.formation, ltd::engine::Catalogue::builtin());
     for (const std::string& f : o.profiles) {
       std::ifstream in(f, std::ios::binary);
       if (!in) throw std::invalid_argument("cannot read profile file " + f);
@@ -97,7 +106,7 @@ int run(const Opts& o) {
       if (n.empty() || n == "safety_first" || n == "energy_first")
         throw std::invalid_argument(f + ": profile needs a \"name\" other than the built-ins");
     }
-  } catch (const std::exception& e) {  // invalid_argument, json parse_error
+  } catch (const std::exception& e) {  // invalid_argument, json parse_error, FormationError
     std::cerr << "ltdscore score: error: " << e.what() << "\n";
     return ltd::cli::kExitUsage;
   }
@@ -119,6 +128,8 @@ int run(const Opts& o) {
     std::cout << summary_json(s).dump() << "\n";
   } else {
     for (const auto& [id, err] : s.failures) std::cout << "failed\ttrip " << id << "\t" << err << "\n";
+    for (const auto& [id, why] : s.quarantined)
+      std::cout << "quarantined\ttrip " << id << "\t" << why << "\n";
     if (o.refresh_only) {
       std::cout << (s.refreshed ? "refreshed " + std::to_string(s.scores) + " scores"
                                 : std::string("nothing to refresh (no complete run)"))
@@ -131,11 +142,16 @@ int run(const Opts& o) {
           s.trips_without_line > 0
               ? ", " + std::to_string(s.trips_without_line) + " without a line profile (no forces)"
               : "";
-      std::printf("run %lld%s: %lld trips scored (%lld ok%s, %lld failed) in %.1f s, %.1f trips/min"
+      const std::string quarantined =
+          s.trips_quarantined > 0
+              ? ", " + std::to_string(s.trips_quarantined) + " quarantined (not scored)"
+              : "";
+      std::printf("run %lld%s: %lld trips scored (%lld ok%s, %lld failed%s) in %.1f s, %.1f trips/min"
                   "%s\n",
                   static_cast<long long>(*s.run_id), s.resumed ? " (resumed)" : "",
                   static_cast<long long>(s.trips_done), static_cast<long long>(s.trips_ok),
-                  no_line.c_str(), static_cast<long long>(s.trips_failed), s.timings.wall_s,
+                  no_line.c_str(), static_cast<long long>(s.trips_failed), quarantined.c_str(),
+                  s.timings.wall_s,
                   s.trips_per_min(),
                   s.refreshed ? (", " + std::to_string(s.scores) + " scores refreshed").c_str()
                               : "");
@@ -177,7 +193,8 @@ ltd::cli::Command reg{
       app.footer(
           "Each trip is committed in its own transaction: a killed batch keeps its finished "
           "trips and the next batch of the same shard continues the run. A trip that fails "
-          "is recorded (status failed) and the batch goes on. Scores (safety_first, "
+          "is recorded (status failed) and the batch goes on; a trip whose record is implausible "
+          "is quarantined (listed with its reasons, not scored, in no cohort). Scores (safety_first, "
           "energy_first, custom profiles) are refreshed in one transaction at the end. "
           "Exit 0 all ok, 1 some trips failed, 2 usage, 3 store failure.");
       return [o]() { return run(*o); };

@@ -2,11 +2,13 @@
 // row counts.
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "service/cli/command.h"
+#include "service/store/analysis_store.h"
 #include "service/store/store.h"
 #include "service/store/trips.h"
 
@@ -50,6 +52,8 @@ std::string clock_text(std::int64_t ms) {
 int run(const Opts& o) {
   ltd::store::Store store(o.db, ltd::store::Store::Mode::kMustExist);
   auto trips = ltd::store::list_trips(store.db());
+  std::map<std::int64_t, ltd::store::QuarantinedTrip> quarantine;
+  for (auto& q : ltd::store::current_quarantine(store.db())) quarantine[q.trip_id] = q;
   if (o.json) {
     nlohmann::json arr = nlohmann::json::array();
     for (const auto& t : trips) {
@@ -78,6 +82,12 @@ int run(const Opts& o) {
                      {"end", clock_text(t.end_ms)},
                      {"row_count", t.row_count},
                      {"facts", nlohmann::json::parse(t.facts_json)}});
+      const auto q = quarantine.find(t.id);
+      arr.back()["quarantine"] = q == quarantine.end()
+                                     ? nlohmann::json(nullptr)
+                                     : nlohmann::json{{"run_id", q->second.run_id},
+                                                      {"reasons", q->second.reasons},
+                                                      {"quality_gate", q->second.quality_gate}};
     }
     std::cout << nlohmann::json{{"trips", arr}}.dump() << "\n";
     return ltd::cli::kExitOk;
@@ -101,6 +111,9 @@ int run(const Opts& o) {
                 t.file_name.c_str());
   }
   std::printf("%zu trips\n", trips.size());
+  for (const auto& [id, q] : quarantine)
+    std::printf("trip %lld quarantined: %s\n", static_cast<long long>(id), q.reasons.c_str());
+  if (!quarantine.empty()) std::printf("%zu quarantined (not scored)\n", quarantine.size());
   return ltd::cli::kExitOk;
 }
 

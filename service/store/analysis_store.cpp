@@ -141,14 +141,29 @@ std::string catalogue_sha256() {
   return sha256_hex(all);
 }
 
+std::string canonical_engine_version(const std::string& engine_version) {
+  auto trim = [](std::string_view v) {
+    const auto b = v.find_first_not_of(" \t\r\n");
+    if (b == std::string_view::npos) return std::string_view{};
+    return v.substr(b, v.find_last_not_of(" \t\r\n") - b + 1);
+  };
+  std::string_view v = trim(engine_version);
+  constexpr std::string_view kProgram = "ltdscore";
+  if (v.size() > kProgram.size() && v.substr(0, kProgram.size()) == kProgram &&
+      (v[kProgram.size()] == ' ' || v[kProgram.size()] == '\t'))
+    v = trim(v.substr(kProgram.size()));
+  return std::string(v);
+}
+
 nlohmann::json analysis_parameters(Connection& db, const std::string& engine_version,
                                    const analysis::AnalysisOptions& options,
                                    const TripContextOptions& context) {
   nlohmann::json lines = nlohmann::json::array();
   for (const StoredLine& l : list_lines(db))
     lines.push_back({{"name", l.def.name}, {"version", l.version}, {"sha256", l.sha256}});
-  return {{"engine_version", engine_version},
+  return {{"engine_version", canonical_engine_version(engine_version)},
           {"analysis", to_json(options)},
+          {"quality_gate", analysis::kRecordQualityVersion},
           {"catalogue_sha256", catalogue_sha256()},
           {"lines", lines},
           {"line_override", context.line_name},
@@ -170,6 +185,19 @@ TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
   }
   out.driver_id = trip.header.driver_id;
   out.load_s = seconds_since(t0);
+  out.quarantine = analysis::check_record_quality(trip.header, trip.rows);
+  if (!out.quarantine.empty()) {
+    out.error = "quarantined: ";
+    for (std::size_t i = 0; i < out.quarantine.size(); ++i)
+      out.error += (i ? "; " : "") + out.quarantine[i].message;
+    out.analysis_json = nlohmann::json{{"trip_id", std::to_string(trip_id)},
+                                       {"quarantined", true},
+                                       {"quality_gate",
+                                        {{"version", analysis::kRecordQualityVersion},
+                                         {"issues", out.quarantine}}}}
+                            .dump();
+    return out;
+  }
   t0 = Clock::now();
   TripContext ctx;
   try {
@@ -231,7 +259,9 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
         "line_name, line_version, consist_source, consist_note, applications, scenes, "
         "violations, f_cmax_kn, w_t_kwh, analysis_s, analysis) VALUES (?1, ?2, ?3, ?4, ?5, ?6, "
         "?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)");
-    st.bind(1, run_id).bind(2, o.trip_id).bind(3, o.ok ? "ok" : "failed");
+    const bool quarantined = !o.ok && !o.quarantine.empty();
+    st.bind(1, run_id).bind(2, o.trip_id).bind(3, o.ok ? "ok" : quarantined ? "quarantined" : "failed");
+    if (quarantined) st.bind(17, o.analysis_json);
     if (o.ok)
       st.bind_null(4);
     else
@@ -374,9 +404,26 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
   Statement up = db.prepare(
       "UPDATE analysis_runs SET trips_ok = trips_ok + ?2, trips_failed = trips_failed + ?3 "
       "WHERE id = ?1");
-  up.bind(1, run_id).bind(2, o.ok ? 1 : 0).bind(3, o.ok ? 0 : 1);
+  // A quarantined trip counts as neither (trips_total - ok - failed of a complete run).
+  up.bind(1, run_id).bind(2, o.ok ? 1 : 0).bind(3, o.ok || !o.quarantine.empty() ? 0 : 1);
   up.run();
   tx.commit();
+}
+
+std::vector<QuarantinedTrip> current_quarantine(Connection& db) {
+  std::vector<QuarantinedTrip> out;
+  Statement st = db.prepare(
+      "SELECT trip_id, run_id, reasons, quality_gate FROM current_quarantined_trips "
+      "ORDER BY trip_id");
+  while (st.step()) {
+    QuarantinedTrip q;
+    q.trip_id = st.int64(0);
+    q.run_id = st.int64(1);
+    q.reasons = st.text(2);
+    if (!st.is_null(3)) q.quality_gate = nlohmann::json::parse(st.text(3));
+    out.push_back(std::move(q));
+  }
+  return out;
 }
 
 bool scores_stale(Connection& db) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/analysis/record_quality.h"
 #include "engine/analysis/scoring.h"
 #include "engine/analysis/trip_analysis.h"
 #include "service/store/sqlite.h"
@@ -18,8 +19,14 @@ namespace ltd::store {
 
 // The canonical JSON of everything the results depend on besides the events:
 // engine version, every analysis option, the vehicle catalogue's content
-// hash, the stored line versions, the --line / --formation overrides.
+// hash, the stored line versions, the --line / --formation overrides. The
+// engine version is taken through canonical_engine_version.
 // parameter_hash = sha256_hex(dump()) (nlohmann's dump sorts keys).
+// The engine version in the one form the parameters carry, whoever starts the
+// analysis: surrounding spaces and a leading program name ("ltdscore 0.1.0",
+// as `--version` prints it) dropped, so the CLI and the API's rescore ("0.1.0")
+// hash the same analysis alike (docs/store.md "Parameter hash").
+std::string canonical_engine_version(const std::string& engine_version);
 nlohmann::json analysis_parameters(Connection& db, const std::string& engine_version,
                                    const analysis::AnalysisOptions& options,
                                    const TripContextOptions& context);
@@ -31,7 +38,10 @@ std::string catalogue_sha256();
 struct TripOutcome {
   std::int64_t trip_id = 0;
   bool ok = false;
-  std::string error;  // failed: why
+  std::string error;  // failed or quarantined: why
+  // Non-empty: the record failed the data-quality gate (analysis::check_record_quality);
+  // the trip is written as 'quarantined', not analysed, in no cohort.
+  std::vector<analysis::QualityIssue> quarantine;
   std::optional<std::string> driver_id;
   std::string line_name;
   std::optional<std::int64_t> line_version;
@@ -42,8 +52,9 @@ struct TripOutcome {
   double load_s = 0, context_s = 0, analysis_s = 0, reconstruction_s = 0, serialize_s = 0;
 };
 
-// Loads trip `trip_id` from the events, resolves its line and train, runs
-// analyze_trip. Every failure (no line, bad formation, analysis throws) is
+// Loads trip `trip_id` from the events, passes it through the data-quality
+// gate (a failing trip comes back quarantined, not analysed), resolves its
+// line and train, runs analyze_trip. Every failure (no line, bad formation, analysis throws) is
 // caught into ok = false with the message; only store errors propagate.
 TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
                                 const TripContextOptions& context,
@@ -78,6 +89,16 @@ struct CurrentAnalysis {
   nlohmann::json analysis;  // null for a failed trip
 };
 std::optional<CurrentAnalysis> current_analysis(Connection& db, std::int64_t trip_id);
+
+// The quarantined trips of the current analysis (view current_quarantined_trips),
+// trip id order: reasons joined for the user, the gate's JSON with one issue
+// per failed check.
+struct QuarantinedTrip {
+  std::int64_t trip_id = 0, run_id = 0;
+  std::string reasons;
+  nlohmann::json quality_gate;  // {"version": V, "issues": [{check, message, line}]}
+};
+std::vector<QuarantinedTrip> current_quarantine(Connection& db);
 
 // UTC now as "YYYY-MM-DDTHH:MM:SS.mmmZ".
 std::string utc_now();

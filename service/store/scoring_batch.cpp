@@ -261,7 +261,7 @@ BatchSummary run_batch(Store& store, const BatchOptions& o) {
       Statement ins = db.prepare(
           "INSERT INTO analysis_runs (kind, engine_version, parameter_hash, started_at, status, "
           "trips_total, shard, options) VALUES (?1, ?2, ?3, ?4, 'running', ?5, ?6, ?7)");
-      ins.bind(1, kind).bind(2, o.engine_version).bind(3, s.parameter_hash).bind(4, utc_now());
+      ins.bind(1, kind).bind(2, canonical_engine_version(o.engine_version)).bind(3, s.parameter_hash).bind(4, utc_now());
       ins.bind(5, static_cast<std::int64_t>(todo.size()));
       bind_shard(ins, 6, s.shard);
       ins.bind(7, opts.dump());
@@ -319,6 +319,9 @@ BatchSummary run_batch(Store& store, const BatchOptions& o) {
       if (out.ok) {
         ++s.trips_ok;
         if (out.line_name.empty()) ++s.trips_without_line;
+      } else if (!out.quarantine.empty()) {
+        ++s.trips_quarantined;
+        s.quarantined.emplace_back(out.trip_id, out.error);
       } else {
         ++s.trips_failed;
         s.failures.emplace_back(out.trip_id, out.error);

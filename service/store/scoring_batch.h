@@ -55,6 +55,7 @@ struct BatchSummary {
   std::int64_t trips_total = 0;        // trips of the run (including resumed ones)
   std::int64_t trips_done = 0;         // written by this batch
   std::int64_t trips_ok = 0, trips_failed = 0;  // of this batch
+  std::int64_t trips_quarantined = 0;  // of this batch: failed the data-quality gate
   std::int64_t trips_without_line = 0;  // ok trips of this batch analysed without a line profile
   std::int64_t run_trips_failed = 0;   // failed trips of the whole run (resumed part too)
   std::int64_t abandoned_runs = 0;     // dead runs of other kinds marked failed
@@ -63,6 +64,7 @@ struct BatchSummary {
   std::int64_t refresh_id = 0, scores = 0;
   std::vector<std::string> profiles;
   std::vector<std::pair<std::int64_t, std::string>> failures;  // trip id, error
+  std::vector<std::pair<std::int64_t, std::string>> quarantined;  // trip id, reasons
   BatchTimings timings;
   double trips_per_min() const {
     return timings.wall_s > 0 ? trips_done * 60.0 / timings.wall_s : 0.0;

@@ -170,6 +170,30 @@ TEST(ScoreBatch, ScoresEveryTripThenIsIdempotent) {
   EXPECT_EQ(count(db, "SELECT count(*) FROM current_scores WHERE cohort_size = 5"), 10);
 }
 
+// One parameter hash whoever starts the analysis: the CLI passed its
+// `--version` form ("ltdscore 0.1.0"), the API's rescore the bare version;
+// after the CLI's batch an API-equivalent batch finds nothing to do.
+TEST(ScoreBatch, CliAndApiVersionsScoreUnderOneHash) {
+  EXPECT_EQ(store::canonical_engine_version("ltdscore 0.1.0"), "0.1.0");
+  EXPECT_EQ(store::canonical_engine_version(" 0.1.0\n"), "0.1.0");
+  EXPECT_EQ(store::canonical_engine_version("ltdscore-fork 2"), "ltdscore-fork 2");
+  Fixture f;
+  BatchOptions cli = test_batch_options();
+  cli.engine_version = "ltdscore 0.1.0";
+  const BatchSummary s1 = run_batch(f.store, cli);
+  ASSERT_TRUE(s1.run_id);
+  EXPECT_EQ(s1.trips_done, 4);
+  BatchOptions api = test_batch_options(1);  // what POST /api/v1/rescore builds
+  api.engine_version = "0.1.0";
+  const BatchSummary s2 = run_batch(f.store, api);
+  EXPECT_EQ(s2.parameter_hash, s1.parameter_hash);
+  EXPECT_FALSE(s2.run_id) << "the API re-analysed what the CLI had just scored";
+  EXPECT_EQ(s2.trips_done, 0);
+  auto& db = f.store.db();
+  EXPECT_EQ(rows(db, "SELECT DISTINCT engine_version FROM analysis_runs"),
+            (std::vector<std::string>{"0.1.0"}));
+}
+
 TEST(ScoreBatch, RebuildFromEventsGivesIdenticalResults) {
   Fixture f;
   BatchOptions o = test_batch_options();
