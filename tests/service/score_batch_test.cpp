@@ -192,6 +192,10 @@ TEST(ScoreBatch, CliAndApiVersionsScoreUnderOneHash) {
   auto& db = f.store.db();
   EXPECT_EQ(rows(db, "SELECT DISTINCT engine_version FROM analysis_runs"),
             (std::vector<std::string>{"0.1.0"}));
+  // The data-quality gate's version is hashed too: a changed gate is a new analysis.
+  const auto params = store::analysis_parameters(db, "0.1.0", api.analysis, api.context);
+  EXPECT_EQ(params["quality_gate"], analysis::kRecordQualityVersion);
+  EXPECT_EQ(params["engine_version"], "0.1.0");
 }
 
 TEST(ScoreBatch, RebuildFromEventsGivesIdenticalResults) {
