@@ -18,12 +18,13 @@ std::string num(double x) {
   return buf;
 }
 
+// lo_open: v must be > lo (a mass or a length of 0 is no train), else >= lo.
 void header_range(std::vector<QualityIssue>& out, const char* name, double v, double lo,
-                  double hi, const char* unit) {
-  if (std::isfinite(v) && v >= lo && v <= hi) return;
+                  double hi, const char* unit, bool lo_open = false) {
+  if (std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi) return;
   out.push_back({"header_range",
-                 std::string(name) + " = " + num(v) + " " + unit + " is outside " + num(lo) +
-                     ".." + num(hi) + " " + unit,
+                 std::string(name) + " = " + num(v) + " " + unit + " is outside " +
+                     (lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + "] " + unit,
                  0});
 }
 
@@ -39,12 +40,12 @@ std::vector<QualityIssue> check_record_quality(const ingest::TripHeader& h,
   std::vector<QualityIssue> out;
   // Header facts against the whole-train limits.
   const double max_t = engine::kMaxTrainMassKg / 1000.0;
-  if (h.gross_t) header_range(out, "总重 (gross)", *h.gross_t, 1e-9, max_t, "t");
+  if (h.gross_t) header_range(out, "总重 (gross)", *h.gross_t, 0.0, max_t, "t", true);
   if (h.payload_t) header_range(out, "载重 (payload)", *h.payload_t, 0.0, max_t, "t");
   if (h.cars) header_range(out, "辆数 (cars)", *h.cars, 1, engine::kMaxTrainVehicles, "cars");
   if (h.length_units)
-    header_range(out, "计长 (length)", *h.length_units, 1e-9, engine::kMaxTrainLengthM / 11.0,
-                 "units");
+    header_range(out, "计长 (length)", *h.length_units, 0.0, engine::kMaxTrainLengthM / 11.0,
+                 "units", true);
   if (h.pipe_standard_kpa)
     header_range(out, "定压 (pipe standard)", *h.pipe_standard_kpa, lim.min_pipe_kpa,
                  lim.max_pipe_kpa, "kPa");

@@ -112,7 +112,7 @@ int run(const Opts& o) {
   }
   std::printf("%zu trips\n", trips.size());
   for (const auto& [id, q] : quarantine)
-    std::printf("trip %lld quarantined: %s\n", static_cast<long long>(id), q.reasons.c_str());
+    std::printf("trip %lld quarantined (not scored): %s\n", static_cast<long long>(id), q.reasons.c_str());
   if (!quarantine.empty()) std::printf("%zu quarantined (not scored)\n", quarantine.size());
   return ltd::cli::kExitOk;
 }

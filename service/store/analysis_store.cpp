@@ -187,7 +187,7 @@ TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
   out.load_s = seconds_since(t0);
   out.quarantine = analysis::check_record_quality(trip.header, trip.rows);
   if (!out.quarantine.empty()) {
-    out.error = "quarantined: ";
+    out.error = kQuarantinedPrefix;
     for (std::size_t i = 0; i < out.quarantine.size(); ++i)
       out.error += (i ? "; " : "") + out.quarantine[i].message;
     out.analysis_json = nlohmann::json{{"trip_id", std::to_string(trip_id)},
@@ -410,6 +410,11 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
   tx.commit();
 }
 
+std::string quarantine_reasons(const std::string& error) {
+  const std::string_view p = kQuarantinedPrefix;
+  return error.compare(0, p.size(), p) == 0 ? error.substr(p.size()) : error;
+}
+
 std::vector<QuarantinedTrip> current_quarantine(Connection& db) {
   std::vector<QuarantinedTrip> out;
   Statement st = db.prepare(
@@ -419,7 +424,7 @@ std::vector<QuarantinedTrip> current_quarantine(Connection& db) {
     QuarantinedTrip q;
     q.trip_id = st.int64(0);
     q.run_id = st.int64(1);
-    q.reasons = st.text(2);
+    q.reasons = quarantine_reasons(st.text(2));
     if (!st.is_null(3)) q.quality_gate = nlohmann::json::parse(st.text(3));
     out.push_back(std::move(q));
   }

@@ -38,7 +38,7 @@ std::string catalogue_sha256();
 struct TripOutcome {
   std::int64_t trip_id = 0;
   bool ok = false;
-  std::string error;  // failed or quarantined: why
+  std::string error;  // failed: why; quarantined: kQuarantinedPrefix + the reasons
   // Non-empty: the record failed the data-quality gate (analysis::check_record_quality);
   // the trip is written as 'quarantined', not analysed, in no cohort.
   std::vector<analysis::QualityIssue> quarantine;
@@ -90,12 +90,17 @@ struct CurrentAnalysis {
 };
 std::optional<CurrentAnalysis> current_analysis(Connection& db, std::int64_t trip_id);
 
+// The stored error of a quarantined trip is this prefix and its reasons joined by "; ".
+inline constexpr const char* kQuarantinedPrefix = "quarantined: ";
+// The reasons of a quarantined trip's error (the prefix dropped).
+std::string quarantine_reasons(const std::string& error);
+
 // The quarantined trips of the current analysis (view current_quarantined_trips),
 // trip id order: reasons joined for the user, the gate's JSON with one issue
 // per failed check.
 struct QuarantinedTrip {
   std::int64_t trip_id = 0, run_id = 0;
-  std::string reasons;
+  std::string reasons;           // without kQuarantinedPrefix
   nlohmann::json quality_gate;  // {"version": V, "issues": [{check, message, line}]}
 };
 std::vector<QuarantinedTrip> current_quarantine(Connection& db);

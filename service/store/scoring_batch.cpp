@@ -321,7 +321,7 @@ BatchSummary run_batch(Store& store, const BatchOptions& o) {
         if (out.line_name.empty()) ++s.trips_without_line;
       } else if (!out.quarantine.empty()) {
         ++s.trips_quarantined;
-        s.quarantined.emplace_back(out.trip_id, out.error);
+        s.quarantined.emplace_back(out.trip_id, quarantine_reasons(out.error));
       } else {
         ++s.trips_failed;
         s.failures.emplace_back(out.trip_id, out.error);

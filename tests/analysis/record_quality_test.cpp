@@ -78,7 +78,7 @@ TEST(RecordQuality, HeaderFactsOutsidePhysicalRanges) {
   auto issues = check_record_quality(f.header, f.rows);
   ASSERT_EQ(issues.size(), 1u);
   EXPECT_EQ(issues[0].check, "header_range");
-  EXPECT_NE(issues[0].message.find("总重 (gross) = 1e+29 t is outside 1e-09..200000 t"),
+  EXPECT_NE(issues[0].message.find("总重 (gross) = 1e+29 t is outside (0, 200000] t"),
             std::string::npos)
       << issues[0].message;
   f.header.gross_t = 20160.0;

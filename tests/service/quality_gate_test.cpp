@@ -69,7 +69,7 @@ TEST(QualityGate, ImplausibleTripsAreQuarantinedAndMoveNoScore) {
   ASSERT_EQ(b.trips_quarantined, 2);
   ASSERT_EQ(b.quarantined.size(), 2u);
   EXPECT_EQ(b.quarantined[0].first, 7);
-  EXPECT_NE(b.quarantined[0].second.find("quarantined: time goes back"), std::string::npos)
+  EXPECT_NE(b.quarantined[0].second.find("time goes back by more than 2 s at"), std::string::npos)
       << b.quarantined[0].second;
   EXPECT_EQ(b.quarantined[1].first, 8);
   EXPECT_NE(b.quarantined[1].second.find("总重 (gross) = 1e+29 t"), std::string::npos)
@@ -87,6 +87,7 @@ TEST(QualityGate, ImplausibleTripsAreQuarantinedAndMoveNoScore) {
   ASSERT_TRUE(ca);
   EXPECT_EQ(ca->status, "quarantined");
   EXPECT_EQ(ca->analysis["quarantined"], true);
+  EXPECT_EQ(ca->error.rfind("quarantined: 总重 (gross) = 1e+29 t", 0), 0u) << ca->error;
 
   // Every other driver's scores are exactly those of the store without them.
   const std::string scores =
@@ -124,14 +125,14 @@ TEST(QualityGate, ScoreAndTripsListTheReasons) {
               ingest::IngestStatus::kIngested);
   }
   const std::string text = run_cli("score --db " + db + " -q");
-  EXPECT_NE(text.find("quarantined\ttrip 1\tquarantined: time goes back"), std::string::npos)
+  EXPECT_NE(text.find("quarantined\ttrip 1\ttime goes back"), std::string::npos)
       << text;
-  EXPECT_NE(text.find("quarantined\ttrip 2\tquarantined: 总重 (gross) = 1e+29 t"),
+  EXPECT_NE(text.find("quarantined\ttrip 2\t总重 (gross) = 1e+29 t is outside (0, 200000] t"),
             std::string::npos)
       << text;
   EXPECT_NE(text.find("0 ok, 0 failed, 2 quarantined (not scored)"), std::string::npos) << text;
   const std::string trips = run_cli("trips --db " + db);
-  EXPECT_NE(trips.find("trip 1 quarantined: quarantined: time goes back"), std::string::npos)
+  EXPECT_NE(trips.find("trip 1 quarantined (not scored): time goes back"), std::string::npos)
       << trips;
   EXPECT_NE(trips.find("2 quarantined (not scored)"), std::string::npos) << trips;
   const auto tj = nlohmann::json::parse(run_cli("trips --db " + db + " --json"));
