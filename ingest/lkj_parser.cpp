@@ -119,24 +119,33 @@ FileNameFacts parse_file_name(std::string_view path) {
     if (u == std::string_view::npos) break;
     b = u + 1;
   }
-  if (parts.size() < 3 || ext.size() != 4) return r;
+  if (parts.size() < 3) return r;
   auto all = [](std::string_view s, bool alnum) {
     return !s.empty() && std::all_of(s.begin(), s.end(), [alnum](char c) {
       return (c >= '0' && c <= '9') ||
              (alnum && ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z')));
     });
   };
-  if (!all(ext, false) || !all(parts.front(), true) || !all(parts[parts.size() - 2], true) ||
+  if (!all(parts.front(), true) || !all(parts[parts.size() - 2], true) ||
       !all(parts.back(), false)) {
     return r;
   }
-  const int month = (ext[0] - '0') * 10 + (ext[1] - '0');
-  const int day = (ext[2] - '0') * 10 + (ext[3] - '0');
-  if (!valid_date(2000, month, day)) return r;  // 2000 is a leap year: 02-29 allowed
+  // The on-board record's own name ends in .MMDD; a text export of it keeps the stem
+  // with the export's extension (…_2118982_001.csv / .txt / .xls): train and driver
+  // from the stem either way, the day only from an MMDD extension.
+  if (ext.size() == 4 && all(ext, false)) {
+    const int month = (ext[0] - '0') * 10 + (ext[1] - '0');
+    const int day = (ext[2] - '0') * 10 + (ext[3] - '0');
+    if (!valid_date(2000, month, day)) return r;  // 2000 is a leap year: 02-29 allowed
+    r.month = month;
+    r.day = day;
+  } else {
+    static constexpr std::string_view kExportExt[] = {"csv", "txt", "xls", "CSV", "TXT", "XLS"};
+    if (std::find(std::begin(kExportExt), std::end(kExportExt), ext) == std::end(kExportExt))
+      return r;
+  }
   r.train = std::string(parts.front());
   r.driver = std::string(parts[parts.size() - 2]);
-  r.month = month;
-  r.day = day;
   return r;
 }
 

@@ -39,7 +39,9 @@ TEST(ParserReal, SharedUtf8ExportHeaderFacts) {
   EXPECT_EQ(h.payload_t, 392.0);
   EXPECT_EQ(h.length_units, 62.4);  // written 62.400000000000006
   EXPECT_EQ(h.route, "5");          // no 交路号 fact: the rows' 交路id
-  EXPECT_EQ(h.driver_id, std::nullopt);  // ".csv" is not the <...>.MMDD name pattern
+  // No 司机号 row: the driver from the file name, the on-board record's stem kept by the
+  // export (…_2118982_001.csv); the binary's header block gives the same driver.
+  EXPECT_EQ(h.driver_id, "2118982");
   EXPECT_EQ(h.start_date, "2023-06-04");
   // Facts verbatim, in file order: the five header rows, then 检测列车管定压 is an event
   // (the train moves at 18:36:04, before it).
