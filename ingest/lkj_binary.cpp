@@ -146,6 +146,18 @@ constexpr bool sorted_by_code() {
 }
 static_assert(sorted_by_code(), "kTypes must be sorted by code (binary search)");
 
+// True for the types whose event is a header-only key (总重, 辆数, ...; ingest/columns.h),
+// worked out once from the names.
+bool fact_only_type(const RecordType& t) {
+  static const auto kFactOnly = [] {
+    std::array<bool, std::size(kTypes)> a{};
+    for (std::size_t i = 0; i < std::size(kTypes); ++i)
+      a[i] = header_only_key(header_key_for(kTypes[i].name));
+    return a;
+  }();
+  return kFactOnly[static_cast<std::size_t>(&t - kTypes)];
+}
+
 // §3.1: lead bytes that open a two-byte code. Leads 0xA0..0xBF not seen are taken
 // as two-byte too (every one seen is); 0xDA is the one two-byte lead above 0xBF.
 bool two_byte_lead(unsigned char lead) { return (lead >= 0xA0 && lead <= 0xBF) || lead == 0xDA; }
@@ -614,6 +626,7 @@ class Decoder {
   // storage of the views built at flush() (texts made for this row).
   struct Row {
     bool open = false;
+    bool fact_only = false;  // a header-only key's record: a trip fact, handed over as no row
     RowView v;
     std::string event, cab, signal_id, signal_type, other;  // dynamic texts
     bool dyn_event = false, dyn_cab = false, dyn_type = false;
@@ -628,6 +641,7 @@ class Decoder {
   Row& open_row(std::string_view fixed_event, std::string_view dynamic_event = {}) {
     Row& r = row_;
     r.open = true;
+    r.fact_only = false;
     // What carry_into / the record do not always set (the rest they overwrite).
     RowView& v = r.v;
     v.event_code.reset();
@@ -804,6 +818,7 @@ class Decoder {
     }
     flush();
     Row& r = open_row(t.name);
+    r.fact_only = fact_only_type(t);
     r.v.event_code = t.code;
     r.v.time_ms = now_ms_;
     const bool km = t.layout == Layout::kTkd || t.layout == Layout::kTkdsl;
@@ -956,7 +971,7 @@ class Decoder {
     // A record of a header-only key (总重, 辆数, 计长, 客货/本补, ...) is a trip fact, as
     // the text parser reads its export's row (docs/lkj-format.md): its value is in the
     // header block (§3), so it is no row.
-    if (header_only_key(header_key_for(v.event_name))) {
+    if (r.fact_only) {
       r.open = false;
       return;
     }
