@@ -69,26 +69,17 @@ json leaderboard(store::Connection& db, const std::string& scene, const std::str
   return {{"scene_id", scene}, {"profile", profile}, {"items", items}};
 }
 
-// RFC 4180 field.
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
-}
-
 std::string csv_value(const store::Statement& st, int c) {
   if (st.is_null(c)) return "";
-  if (sqlite3_column_type(st.handle(), c) == SQLITE_FLOAT) {
+  const int type = sqlite3_column_type(st.handle(), c);
+  if (type == SQLITE_FLOAT) {
     std::ostringstream ss;
     ss.precision(10);
     ss << st.real(c);
     return ss.str();
   }
-  return csv_field(st.text(c));
+  if (type == SQLITE_INTEGER) return std::to_string(st.int64(c));
+  return csv_text_field(st.text(c));
 }
 
 std::string local_time(std::int64_t ms) {

@@ -1,6 +1,7 @@
 #include "service/http/api_util.h"
 
 #include <charconv>
+#include <string_view>
 
 namespace ltd::http {
 
@@ -186,6 +187,19 @@ std::int64_t path_id(const ApiRequest& r, const std::string& name) {
   if (ec != std::errc() || p != s.data() + s.size() || v <= 0)
     throw ApiError(400, "InvalidParameter", name + ": not a valid id");
   return v;
+}
+
+std::string csv_text_field(const std::string& text) {
+  std::string s = text;
+  if (!s.empty() && std::string_view("=+-@\t\r").find(s.front()) != std::string_view::npos)
+    s.insert(s.begin(), '\'');
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
 }
 
 }  // namespace ltd::http

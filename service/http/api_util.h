@@ -132,6 +132,12 @@ class ResponseCache {
   std::size_t bytes_ = 0;
 };
 
+// One CSV text cell (RFC 4180 quoting), neutralised against formula injection
+// (OWASP): a cell starting with '=', '+', '-', '@', a tab or a CR gets a
+// leading apostrophe, so a spreadsheet shows it as text instead of running it.
+// Only for text: numbers are written as numbers by the caller.
+std::string csv_text_field(const std::string& s);
+
 std::int64_t path_id(const ApiRequest& r, const std::string& name);  // 400 unless integer
 
 }  // namespace ltd::http
