@@ -6,6 +6,8 @@
 // Exit codes: 0 ok (a recommendation was found; "feasible" tells whether it
 // meets every constraint), 2 bad command line, 3 unknown line / scene /
 // formation or store failure.
+#include <charconv>
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -52,6 +54,31 @@ struct ResolvedLine {
   std::optional<std::int64_t> version;
   ltd::store::TravelProfile travel;
 };
+
+// A finite number in [lo, hi]: CLI::Range alone lets NaN through (every
+// comparison with NaN is false) and "inf" parses as a double. CLI11 prefixes
+// the message with the option's name; main() exits 2 on it.
+CLI::Validator finite_in(double lo, double hi) {
+  std::ostringstream desc;
+  desc << "[" << lo << " - " << hi << "]";
+  return CLI::Validator(
+      [lo, hi](std::string& in) -> std::string {
+        // Plain decimal only (from_chars: no hex, no trailing garbage).
+        double v = 0;
+        const char* first = in.data() + (!in.empty() && in[0] == '+');
+        const auto [end, ec] = std::from_chars(first, in.data() + in.size(), v);
+        if (ec != std::errc() || end != in.data() + in.size() || first == end)
+          return "not a number: " + in;
+        if (!std::isfinite(v)) return "not a finite number: " + in;
+        if (v < lo || v > hi) {
+          std::ostringstream m;
+          m << "value " << in << " not in range [" << lo << ", " << hi << "]";
+          return m.str();
+        }
+        return std::string();
+      },
+      desc.str());
+}
 
 int fail(const std::string& msg) {
   std::cerr << "ltdscore optimize: error: " << msg << "\n";
@@ -142,6 +169,9 @@ int run(const Opts& o) {
            ltd::cli::kExitUsage;
   if (o.baseline.size() != 4)
     return std::cerr << "ltdscore optimize: error: --baseline needs v_B,v_C,N_BC,N_CC\n",
+           ltd::cli::kExitUsage;
+  if (o.baseline[2] > 1 || o.baseline[3] > 1)
+    return std::cerr << "ltdscore optimize: error: --baseline: N_BC and N_CC must be in [0, 1]\n",
            ltd::cli::kExitUsage;
   try {
     std::unique_ptr<ltd::store::Store> store;
@@ -302,7 +332,8 @@ ltd::cli::Command reg{
       auto o = std::make_shared<Opts>();
       app.add_option("--db", o->db, "Store: line from it, recommendation appended to it");
       app.add_option("--scene", o->scene, "Scene id, e.g. daqin-demo:324.000-328.000");
-      app.add_option("--scene-index", o->scene_index, "K-th long downgrade of --line (0-based)");
+      app.add_option("--scene-index", o->scene_index, "K-th long downgrade of --line (0-based)")
+          ->check(CLI::Range(0, 100000));
       app.add_option("--line", o->line, "Line name (stored, embedded) or file");
       app.add_option("--formation", o->formation, "Train formation")->capture_default_str();
       app.add_option("--train-class", o->train_class, "Cohort key (default: from the formation)");
@@ -320,29 +351,45 @@ ltd::cli::Command reg{
       app.add_option("--max-cycles", o->max_cycles)
           ->capture_default_str()
           ->check(CLI::Range(1, 100));
-      app.add_option("--entry-speed", o->entry_speed_kmh, "km/h at A")->capture_default_str();
+      app.add_option("--entry-speed", o->entry_speed_kmh, "km/h at A")
+          ->capture_default_str()
+          ->check(finite_in(1, 120));
       app.add_option("--approach-m", o->approach_m,
-                     "Run-in before A (default: train length + 500 m)");
-      app.add_option("--locotrol-delay", o->locotrol_delay_s, "s")->capture_default_str();
+                     "Run-in before A, m (default: train length + 500 m)")
+          ->check(finite_in(0, 50000));
+      app.add_option("--locotrol-delay", o->locotrol_delay_s, "s")
+          ->capture_default_str()
+          ->check(finite_in(0, 10));
       app.add_option("--search-dt", o->search_dt_s, "Newmark step of the GA search (s)")
           ->capture_default_str()
-          ->check(CLI::Range(1e-4, 0.1));
+          ->check(finite_in(1e-4, 0.1));
       app.add_option("--dt", o->dt_s, "Newmark step of the verification (s)")
           ->capture_default_str()
-          ->check(CLI::Range(1e-4, 0.1));
+          ->check(finite_in(1e-4, 0.1));
       app.add_flag("--no-verify", o->no_verify, "Report the search-dt results only");
-      app.add_option("--alpha1", o->alpha1)->capture_default_str();
-      app.add_option("--alpha2", o->alpha2)->capture_default_str();
-      app.add_option("--alpha3", o->alpha3)->capture_default_str();
-      app.add_option("--t-goal", o->t_goal_s, "s per --t-goal-length")->capture_default_str();
-      app.add_option("--t-goal-length", o->t_goal_length_m, "m")->capture_default_str();
-      app.add_option("--hold-eb", o->hold_eb, "EB level before B and after C''")
-          ->capture_default_str();
-      app.add_option("--reduction", o->reduction_kpa, "kPa")->capture_default_str();
-      app.add_option("--baseline", o->baseline, "Reference v_B v_C N_BC N_CC")
+      for (auto [name, v] : {std::pair{"--alpha1", &o->alpha1}, std::pair{"--alpha2", &o->alpha2},
+                             std::pair{"--alpha3", &o->alpha3}})
+        app.add_option(name, *v, "Objective weight")
+            ->capture_default_str()
+            ->check(finite_in(0, 1e6));
+      app.add_option("--t-goal", o->t_goal_s, "s per --t-goal-length")
+          ->capture_default_str()
+          ->check(finite_in(1, 86400));
+      app.add_option("--t-goal-length", o->t_goal_length_m, "m")
+          ->capture_default_str()
+          ->check(finite_in(100, 1e6));
+      app.add_option("--hold-eb", o->hold_eb, "EB level (0..1) before B and after C''")
+          ->capture_default_str()
+          ->check(finite_in(0, 1));
+      app.add_option("--reduction", o->reduction_kpa, "Train-pipe reduction, kPa")
+          ->capture_default_str()
+          ->check(finite_in(50, 170));
+      app.add_option("--baseline", o->baseline,
+                     "Reference v_B,v_C (km/h, 0..120),N_BC,N_CC (0..1)")
           ->delimiter(',')
           ->expected(4)
-          ->capture_default_str();
+          ->capture_default_str()
+          ->check(finite_in(0, 120));
       app.add_flag("--json", o->json, "JSON on stdout");
       return [o]() { return run(*o); };
     }};

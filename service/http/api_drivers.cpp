@@ -397,6 +397,10 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
     // The optimiser's recommendation for the driver's train class here.
     std::optional<store::RecommendationRun> rec_run;
     if (!train_class.empty()) rec_run = store::current_recommendation(db, scene_id, train_class);
+    // Only a recommendation that meets every constraint and was re-run at the
+    // verification step reaches a driver: an infeasible or search-step-only
+    // result (optimize --no-verify) is for the analyst's eyes (docs/optimize.md).
+    if (rec_run && !(rec_run->feasible && rec_run->verify_dt_s)) rec_run.reset();
     std::map<std::string, double> rec;
     if (rec_run) rec = recommended_key_points(*rec_run);
     json kps = json::array();

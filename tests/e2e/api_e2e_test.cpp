@@ -281,6 +281,7 @@ TEST_F(ApiE2E, FeedbackShowsTheRecommendedManipulation) {
   run.generations = 3;
   run.population = 4;
   run.search_dt_s = 0.05;
+  run.verify_dt_s = 0.005;  // verified at the fine step
   run.entry_speed_kmh = 70;
   for (int i = 0; i < 2; ++i) {
     ltd::store::RecommendationCycle c;
@@ -340,6 +341,83 @@ TEST_F(ApiE2E, FeedbackShowsTheRecommendedManipulation) {
     if (s["scene_id"] != scene_id) {
       EXPECT_TRUE(s["recommendation"].is_null());
     }
+}
+
+// An infeasible recommendation, or one never re-run at the verification step
+// (optimize --no-verify), never reaches a driver: when it is the current one,
+// the feedback recommends nothing for that scene and gives no advice from it.
+TEST_F(ApiE2E, FeedbackHidesInfeasibleOrUnverifiedRecommendations) {
+  const std::string path = "/api/v1/drivers/" + driver_a_ + "/feedback";
+  auto before = get_json(path);
+  ASSERT_FALSE(before["scenes"].empty());
+  const std::string scene_id = before["scenes"][0]["scene_id"];
+  const std::string train_class = before["scenes"][0]["train_class"];
+  ltd::store::RecommendationRun run;
+  run.scene_id = scene_id;
+  run.train_class = train_class;
+  run.line_name = "daqin-demo";
+  run.formation = "HXD1 + C80×105 + HXD1 + C80×105";
+  run.engine_version = "test";
+  run.options = {{"test", true}};
+  run.seed = 1;
+  run.generations = 3;
+  run.population = 4;
+  run.search_dt_s = 0.05;
+  run.verify_dt_s = 0.005;
+  run.entry_speed_kmh = 70;
+  ltd::store::RecommendationCycle c;
+  c.v_b_kmh = 66;
+  c.v_c_kmh = 40;
+  c.n_bc = 0.4;
+  c.n_cc = 0.5;
+  c.reduction_kpa = 170;
+  c.max_tensile_kn = 2400;  // over the limit
+  c.max_compressive_kn = 410;
+  c.t_run_s = 300;
+  c.t_goal_s = 300;
+  c.feasible = false;
+  run.cycles.push_back(c);
+  run.feasible = false;
+  auto expect_none = [&](const std::string& what) {
+    auto j = get_json(path);
+    bool seen = false;
+    for (const auto& s : j["scenes"]) {
+      if (s["scene_id"] != scene_id) continue;
+      seen = true;
+      EXPECT_TRUE(s["recommendation"].is_null()) << what << ": " << s.dump();
+      for (const auto& kp : s["key_points"])
+        EXPECT_TRUE(kp["recommended"].is_null()) << what << ": " << kp.dump();
+    }
+    EXPECT_TRUE(seen) << what;
+    for (const auto& a : j["advice"])
+      EXPECT_EQ(a.get<std::string>().find("reduce the pipe by 170 kPa"), std::string::npos) << what << ": " << a;
+  };
+  {
+    ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
+    ltd::store::write_recommendation(s.db(), run);
+  }
+  expect_none("infeasible");
+  // Feasible by the search step only, never verified.
+  run.feasible = true;
+  run.cycles[0].feasible = true;
+  run.cycles[0].max_tensile_kn = 420;
+  run.verify_dt_s.reset();
+  {
+    ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
+    ltd::store::write_recommendation(s.db(), run);
+  }
+  expect_none("unverified");
+  // The same run verified does reach the driver.
+  run.verify_dt_s = 0.005;
+  {
+    ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
+    ltd::store::write_recommendation(s.db(), run);
+  }
+  auto j = get_json(path);
+  bool shown = false;
+  for (const auto& s : j["scenes"])
+    if (s["scene_id"] == scene_id) shown = s["recommendation"].is_object();
+  EXPECT_TRUE(shown) << j.dump();
 }
 
 TEST_F(ApiE2E, DriverTokenIsolation) {
