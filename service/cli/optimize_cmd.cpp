@@ -6,8 +6,6 @@
 // Exit codes: 0 ok (a recommendation was found; "feasible" tells whether it
 // meets every constraint), 2 bad command line, 3 unknown line / scene /
 // formation or store failure.
-#include <charconv>
-#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -25,6 +23,7 @@
 #include "service/store/recommendations.h"
 #include "service/store/sha256.h"
 #include "service/store/store.h"
+#include "service/store/text_parse.h"
 
 #ifndef LTD_VERSION
 #define LTD_VERSION "dev"
@@ -63,13 +62,9 @@ CLI::Validator finite_in(double lo, double hi) {
   desc << "[" << lo << " - " << hi << "]";
   return CLI::Validator(
       [lo, hi](std::string& in) -> std::string {
-        // Plain decimal only (from_chars: no hex, no trailing garbage).
-        double v = 0;
-        const char* first = in.data() + (!in.empty() && in[0] == '+');
-        const auto [end, ec] = std::from_chars(first, in.data() + in.size(), v);
-        if (ec != std::errc() || end != in.data() + in.size() || first == end)
-          return "not a number: " + in;
-        if (!std::isfinite(v)) return "not a finite number: " + in;
+        const auto parsed = ltd::store::parse_decimal(in);  // plain, finite decimal only
+        if (!parsed) return "not a finite decimal number: " + in;
+        const double v = *parsed;
         if (v < lo || v > hi) {
           std::ostringstream m;
           m << "value " << in << " not in range [" << lo << ", " << hi << "]";

@@ -7,7 +7,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <regex>
 #include <sstream>
 #include <tuple>
 #include <string>
@@ -16,6 +15,7 @@
 #include "engine/consist.h"
 #include "service/cli/command.h"
 #include "service/store/scoring_batch.h"
+#include "service/store/text_parse.h"
 
 #ifndef LTD_VERSION
 #define LTD_VERSION "dev"
@@ -83,8 +83,9 @@ int run(const Opts& o) {
   b.stop_after = o.stop_after;
   b.trip_delay_ms = o.trip_delay_ms;
   if (!o.since.empty()) {
-    if (!std::regex_match(o.since, std::regex("[0-9]{4}-[0-9]{2}-[0-9]{2}"))) {
-      std::cerr << "ltdscore score: error: --since must be YYYY-MM-DD, got \"" << o.since
+    if (!ltd::store::parse_iso_date_ms(o.since)) {
+      std::cerr << "ltdscore score: error: --since must be an existing date YYYY-MM-DD, got \""
+                << o.since
                 << "\"\n";
       return ltd::cli::kExitUsage;
     }
@@ -169,7 +170,7 @@ ltd::cli::Command reg{
       app.add_option("-j,--jobs", o->jobs, "Worker threads")
           ->check(CLI::Range(1, 256))
           ->capture_default_str();
-      app.add_option("--since", o->since, "Only trips starting on or after YYYY-MM-DD");
+      app.add_option("--since", o->since, "Only trips starting on or after YYYY-MM-DD (an existing date)");
       app.add_flag("--rebuild", o->rebuild,
                    "New run over every trip, replayed from its events, current or not");
       app.add_option("--shard", o->shard,

@@ -1,5 +1,7 @@
 #include "service/http/api.h"
 
+#include "service/store/text_parse.h"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -42,26 +44,17 @@ std::optional<long long> query_int(const ApiRequest& r, const std::string& name,
 std::optional<double> query_double(const ApiRequest& r, const std::string& name) {
   auto s = query_string(r, name);
   if (!s) return std::nullopt;
-  char* end = nullptr;
-  double v = std::strtod(s->c_str(), &end);
-  if (end != s->c_str() + s->size() || !std::isfinite(v))
-    throw ApiError(400, "InvalidParameter", name + ": not a number");
+  auto v = store::parse_decimal(*s);
+  if (!v) throw ApiError(400, "InvalidParameter", name + ": not a decimal number");
   return v;
 }
 
 std::optional<long long> query_date_ms(const ApiRequest& r, const std::string& name) {
   auto s = query_string(r, name);
   if (!s) return std::nullopt;
-  int y = 0, m = 0, d = 0;
-  char tail = 0;
-  if (std::sscanf(s->c_str(), "%4d-%2d-%2d%c", &y, &m, &d, &tail) != 3 || m < 1 || m > 12 ||
-      d < 1 || d > 31 || y < 1970 || y > 9999)
-    throw ApiError(400, "InvalidParameter", name + ": expected YYYY-MM-DD");
-  std::tm tm{};
-  tm.tm_year = y - 1900;
-  tm.tm_mon = m - 1;
-  tm.tm_mday = d;
-  return static_cast<long long>(timegm(&tm)) * 1000;
+  auto ms = store::parse_iso_date_ms(*s);
+  if (!ms) throw ApiError(400, "InvalidParameter", name + ": expected an existing date YYYY-MM-DD");
+  return *ms;
 }
 
 void Router::add(Route r) { routes_.push_back(std::move(r)); }

@@ -480,6 +480,13 @@ TEST_F(ApiE2E, BadParametersAre400NamingTheParameter) {
       {"/api/v1/trips?limit=ten", "limit"},
       {"/api/v1/trips?offset=-1", "offset"},
       {"/api/v1/trips?from=2026-13-01", "from"},
+      {"/api/v1/trips?from=2024-02-31", "from"},  // no such day
+      {"/api/v1/trips?to=2023-02-29", "to"},      // not a leap year
+      {"/api/v1/trips?from=2024-1-01", "from"},
+      {"/api/v1/trips?from=2024-01-01x", "from"},
+      {"/api/v1/trips?min_score=0x10", "min_score"},  // hex
+      {"/api/v1/trips?min_score=nan", "min_score"},
+      {"/api/v1/trips?max_score=0.5abc", "max_score"},
       {"/api/v1/trips?to=yesterday", "to"},
       {"/api/v1/trips?min_score=high", "min_score"},
       {"/api/v1/trips?max_score=1e999", "max_score"},

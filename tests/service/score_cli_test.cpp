@@ -83,6 +83,14 @@ TEST(ScoreCli, JsonSummaryExitCodesAndIdempotence) {
 
   EXPECT_EQ(f.score("--shard 3/2").exit_code, 2);
   EXPECT_EQ(f.score("--since yesterday").exit_code, 2);
+  for (const char* bad : {"2024-13-01", "2024-02-30", "2023-02-29", "2024-04-31", "2024-00-10"}) {
+    Result r = f.score(std::string("--since ") + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(read_file(f.err).find(std::string("--since must be an existing date YYYY-MM-DD, got \"") +
+                                    bad + "\""),
+              std::string::npos)
+        << bad << ": " << read_file(f.err);
+  }
   EXPECT_EQ(sh(bin() + " score --db " + (f.dir.path() / "none.db").string() + " 2>/dev/null")
                 .exit_code,
             3);
