@@ -190,9 +190,11 @@ std::int64_t path_id(const ApiRequest& r, const std::string& name) {
 }
 
 std::string csv_text_field(const std::string& text) {
-  std::string s = text;
-  if (!s.empty() && std::string_view("=+-@\t\r").find(s.front()) != std::string_view::npos)
-    s.insert(s.begin(), '\'');
+  std::string s;
+  s.reserve(text.size() + 1);
+  if (!text.empty() && std::string_view("=+-@\t\r").find(text.front()) != std::string_view::npos)
+    s += '\'';
+  s += text;
   if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
   std::string out = "\"";
   for (char c : s) {

@@ -246,6 +246,26 @@ TEST_F(ApiE2E, FeedbackHasTrendKeyPointsAndAdvice) {
   }
 }
 
+// A recommendation run for (scene, train class) without cycles, verified at
+// the fine step (as `optimize` stores it unless --no-verify).
+ltd::store::RecommendationRun verified_run(const std::string& scene_id,
+                                           const std::string& train_class) {
+  ltd::store::RecommendationRun run;
+  run.scene_id = scene_id;
+  run.train_class = train_class;
+  run.line_name = "daqin-demo";
+  run.formation = "HXD1 + C80×105 + HXD1 + C80×105";
+  run.engine_version = "test";
+  run.options = {{"test", true}};
+  run.seed = 1;
+  run.generations = 3;
+  run.population = 4;
+  run.search_dt_s = 0.05;
+  run.verify_dt_s = 0.005;
+  run.entry_speed_kmh = 70;
+  return run;
+}
+
 // The optimiser's recommendation for (scene, train class), written through the
 // store API, shows up in the feedback's key points and advice; and a cached
 // feedback is not served stale after it was written.
@@ -270,19 +290,7 @@ TEST_F(ApiE2E, FeedbackShowsTheRecommendedManipulation) {
   }
   // Release 9 km/h above the driver's median, EB 0.4 during the application.
   const double v_c = std::round(mine["v_C"].get<double>()) + 9.0;
-  ltd::store::RecommendationRun run;
-  run.scene_id = scene_id;
-  run.train_class = train_class;
-  run.line_name = "daqin-demo";
-  run.formation = "HXD1 + C80×105 + HXD1 + C80×105";
-  run.engine_version = "test";
-  run.options = {{"test", true}};
-  run.seed = 1;
-  run.generations = 3;
-  run.population = 4;
-  run.search_dt_s = 0.05;
-  run.verify_dt_s = 0.005;  // verified at the fine step
-  run.entry_speed_kmh = 70;
+  ltd::store::RecommendationRun run = verified_run(scene_id, train_class);
   for (int i = 0; i < 2; ++i) {
     ltd::store::RecommendationCycle c;
     c.cycle = i;
@@ -352,19 +360,7 @@ TEST_F(ApiE2E, FeedbackHidesInfeasibleOrUnverifiedRecommendations) {
   ASSERT_FALSE(before["scenes"].empty());
   const std::string scene_id = before["scenes"][0]["scene_id"];
   const std::string train_class = before["scenes"][0]["train_class"];
-  ltd::store::RecommendationRun run;
-  run.scene_id = scene_id;
-  run.train_class = train_class;
-  run.line_name = "daqin-demo";
-  run.formation = "HXD1 + C80×105 + HXD1 + C80×105";
-  run.engine_version = "test";
-  run.options = {{"test", true}};
-  run.seed = 1;
-  run.generations = 3;
-  run.population = 4;
-  run.search_dt_s = 0.05;
-  run.verify_dt_s = 0.005;
-  run.entry_speed_kmh = 70;
+  ltd::store::RecommendationRun run = verified_run(scene_id, train_class);
   ltd::store::RecommendationCycle c;
   c.v_b_kmh = 66;
   c.v_c_kmh = 40;
@@ -378,6 +374,15 @@ TEST_F(ApiE2E, FeedbackHidesInfeasibleOrUnverifiedRecommendations) {
   c.feasible = false;
   run.cycles.push_back(c);
   run.feasible = false;
+  auto store_run = [&] {
+    ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
+    ltd::store::write_recommendation(s.db(), run);
+  };
+  const auto advises = [](const json& feedback) {  // the advice drawn from this run
+    for (const auto& a : feedback["advice"])
+      if (a.get<std::string>().find("reduce the pipe by 170 kPa") != std::string::npos) return true;
+    return false;
+  };
   auto expect_none = [&](const std::string& what) {
     auto j = get_json(path);
     bool seen = false;
@@ -389,35 +394,26 @@ TEST_F(ApiE2E, FeedbackHidesInfeasibleOrUnverifiedRecommendations) {
         EXPECT_TRUE(kp["recommended"].is_null()) << what << ": " << kp.dump();
     }
     EXPECT_TRUE(seen) << what;
-    for (const auto& a : j["advice"])
-      EXPECT_EQ(a.get<std::string>().find("reduce the pipe by 170 kPa"), std::string::npos) << what << ": " << a;
+    EXPECT_FALSE(advises(j)) << what << ": " << j["advice"].dump();
   };
-  {
-    ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
-    ltd::store::write_recommendation(s.db(), run);
-  }
+  store_run();
   expect_none("infeasible");
   // Feasible by the search step only, never verified.
   run.feasible = true;
   run.cycles[0].feasible = true;
   run.cycles[0].max_tensile_kn = 420;
   run.verify_dt_s.reset();
-  {
-    ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
-    ltd::store::write_recommendation(s.db(), run);
-  }
+  store_run();
   expect_none("unverified");
   // The same run verified does reach the driver.
   run.verify_dt_s = 0.005;
-  {
-    ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
-    ltd::store::write_recommendation(s.db(), run);
-  }
+  store_run();
   auto j = get_json(path);
   bool shown = false;
   for (const auto& s : j["scenes"])
     if (s["scene_id"] == scene_id) shown = s["recommendation"].is_object();
   EXPECT_TRUE(shown) << j.dump();
+  EXPECT_TRUE(advises(j)) << j["advice"].dump();
 }
 
 TEST_F(ApiE2E, DriverTokenIsolation) {
