@@ -23,6 +23,7 @@
 #include "service/store/recommendations.h"
 #include "service/store/sha256.h"
 #include "service/store/store.h"
+#include "service/store/text_parse.h"
 
 #ifndef LTD_VERSION
 #define LTD_VERSION "dev"
@@ -52,6 +53,27 @@ struct ResolvedLine {
   std::optional<std::int64_t> version;
   ltd::store::TravelProfile travel;
 };
+
+// A finite number in [lo, hi]: CLI::Range alone lets NaN through (every
+// comparison with NaN is false) and "inf" parses as a double. CLI11 prefixes
+// the message with the option's name; main() exits 2 on it.
+CLI::Validator finite_in(double lo, double hi) {
+  std::ostringstream desc;
+  desc << "[" << lo << " - " << hi << "]";
+  return CLI::Validator(
+      [lo, hi](std::string& in) -> std::string {
+        const auto parsed = ltd::store::parse_decimal(in);  // plain, finite decimal only
+        if (!parsed) return "not a finite decimal number: " + in;
+        const double v = *parsed;
+        if (v < lo || v > hi) {
+          std::ostringstream m;
+          m << "value " << in << " not in range [" << lo << ", " << hi << "]";
+          return m.str();
+        }
+        return std::string();
+      },
+      desc.str());
+}
 
 int fail(const std::string& msg) {
   std::cerr << "ltdscore optimize: error: " << msg << "\n";
@@ -142,6 +164,9 @@ int run(const Opts& o) {
            ltd::cli::kExitUsage;
   if (o.baseline.size() != 4)
     return std::cerr << "ltdscore optimize: error: --baseline needs v_B,v_C,N_BC,N_CC\n",
+           ltd::cli::kExitUsage;
+  if (o.baseline[2] > 1 || o.baseline[3] > 1)
+    return std::cerr << "ltdscore optimize: error: --baseline: N_BC and N_CC must be in [0, 1]\n",
            ltd::cli::kExitUsage;
   try {
     std::unique_ptr<ltd::store::Store> store;
@@ -302,7 +327,8 @@ ltd::cli::Command reg{
       auto o = std::make_shared<Opts>();
       app.add_option("--db", o->db, "Store: line from it, recommendation appended to it");
       app.add_option("--scene", o->scene, "Scene id, e.g. daqin-demo:324.000-328.000");
-      app.add_option("--scene-index", o->scene_index, "K-th long downgrade of --line (0-based)");
+      app.add_option("--scene-index", o->scene_index, "K-th long downgrade of --line (0-based)")
+          ->check(CLI::Range(0, 100000));
       app.add_option("--line", o->line, "Line name (stored, embedded) or file");
       app.add_option("--formation", o->formation, "Train formation")->capture_default_str();
       app.add_option("--train-class", o->train_class, "Cohort key (default: from the formation)");
@@ -320,29 +346,45 @@ ltd::cli::Command reg{
       app.add_option("--max-cycles", o->max_cycles)
           ->capture_default_str()
           ->check(CLI::Range(1, 100));
-      app.add_option("--entry-speed", o->entry_speed_kmh, "km/h at A")->capture_default_str();
+      app.add_option("--entry-speed", o->entry_speed_kmh, "km/h at A")
+          ->capture_default_str()
+          ->check(finite_in(1, 120));
       app.add_option("--approach-m", o->approach_m,
-                     "Run-in before A (default: train length + 500 m)");
-      app.add_option("--locotrol-delay", o->locotrol_delay_s, "s")->capture_default_str();
+                     "Run-in before A, m (default: train length + 500 m)")
+          ->check(finite_in(0, 50000));
+      app.add_option("--locotrol-delay", o->locotrol_delay_s, "s")
+          ->capture_default_str()
+          ->check(finite_in(0, 10));
       app.add_option("--search-dt", o->search_dt_s, "Newmark step of the GA search (s)")
           ->capture_default_str()
-          ->check(CLI::Range(1e-4, 0.1));
+          ->check(finite_in(1e-4, 0.1));
       app.add_option("--dt", o->dt_s, "Newmark step of the verification (s)")
           ->capture_default_str()
-          ->check(CLI::Range(1e-4, 0.1));
+          ->check(finite_in(1e-4, 0.1));
       app.add_flag("--no-verify", o->no_verify, "Report the search-dt results only");
-      app.add_option("--alpha1", o->alpha1)->capture_default_str();
-      app.add_option("--alpha2", o->alpha2)->capture_default_str();
-      app.add_option("--alpha3", o->alpha3)->capture_default_str();
-      app.add_option("--t-goal", o->t_goal_s, "s per --t-goal-length")->capture_default_str();
-      app.add_option("--t-goal-length", o->t_goal_length_m, "m")->capture_default_str();
-      app.add_option("--hold-eb", o->hold_eb, "EB level before B and after C''")
-          ->capture_default_str();
-      app.add_option("--reduction", o->reduction_kpa, "kPa")->capture_default_str();
-      app.add_option("--baseline", o->baseline, "Reference v_B v_C N_BC N_CC")
+      for (auto [name, v] : {std::pair{"--alpha1", &o->alpha1}, std::pair{"--alpha2", &o->alpha2},
+                             std::pair{"--alpha3", &o->alpha3}})
+        app.add_option(name, *v, "Objective weight")
+            ->capture_default_str()
+            ->check(finite_in(0, 1e6));
+      app.add_option("--t-goal", o->t_goal_s, "s per --t-goal-length")
+          ->capture_default_str()
+          ->check(finite_in(1, 86400));
+      app.add_option("--t-goal-length", o->t_goal_length_m, "m")
+          ->capture_default_str()
+          ->check(finite_in(100, 1e6));
+      app.add_option("--hold-eb", o->hold_eb, "EB level (0..1) before B and after C''")
+          ->capture_default_str()
+          ->check(finite_in(0, 1));
+      app.add_option("--reduction", o->reduction_kpa, "Train-pipe reduction, kPa")
+          ->capture_default_str()
+          ->check(finite_in(50, 170));
+      app.add_option("--baseline", o->baseline,
+                     "Reference v_B,v_C (km/h, 0..120),N_BC,N_CC (0..1)")
           ->delimiter(',')
           ->expected(4)
-          ->capture_default_str();
+          ->capture_default_str()
+          ->check(finite_in(0, 120));
       app.add_flag("--json", o->json, "JSON on stdout");
       return [o]() { return run(*o); };
     }};

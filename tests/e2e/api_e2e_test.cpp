@@ -246,6 +246,26 @@ TEST_F(ApiE2E, FeedbackHasTrendKeyPointsAndAdvice) {
   }
 }
 
+// A recommendation run for (scene, train class) without cycles, verified at
+// the fine step (as `optimize` stores it unless --no-verify).
+ltd::store::RecommendationRun verified_run(const std::string& scene_id,
+                                           const std::string& train_class) {
+  ltd::store::RecommendationRun run;
+  run.scene_id = scene_id;
+  run.train_class = train_class;
+  run.line_name = "daqin-demo";
+  run.formation = "HXD1 + C80×105 + HXD1 + C80×105";
+  run.engine_version = "test";
+  run.options = {{"test", true}};
+  run.seed = 1;
+  run.generations = 3;
+  run.population = 4;
+  run.search_dt_s = 0.05;
+  run.verify_dt_s = 0.005;
+  run.entry_speed_kmh = 70;
+  return run;
+}
+
 // The optimiser's recommendation for (scene, train class), written through the
 // store API, shows up in the feedback's key points and advice; and a cached
 // feedback is not served stale after it was written.
@@ -270,18 +290,7 @@ TEST_F(ApiE2E, FeedbackShowsTheRecommendedManipulation) {
   }
   // Release 9 km/h above the driver's median, EB 0.4 during the application.
   const double v_c = std::round(mine["v_C"].get<double>()) + 9.0;
-  ltd::store::RecommendationRun run;
-  run.scene_id = scene_id;
-  run.train_class = train_class;
-  run.line_name = "daqin-demo";
-  run.formation = "HXD1 + C80×105 + HXD1 + C80×105";
-  run.engine_version = "test";
-  run.options = {{"test", true}};
-  run.seed = 1;
-  run.generations = 3;
-  run.population = 4;
-  run.search_dt_s = 0.05;
-  run.entry_speed_kmh = 70;
+  ltd::store::RecommendationRun run = verified_run(scene_id, train_class);
   for (int i = 0; i < 2; ++i) {
     ltd::store::RecommendationCycle c;
     c.cycle = i;
@@ -340,6 +349,71 @@ TEST_F(ApiE2E, FeedbackShowsTheRecommendedManipulation) {
     if (s["scene_id"] != scene_id) {
       EXPECT_TRUE(s["recommendation"].is_null());
     }
+}
+
+// An infeasible recommendation, or one never re-run at the verification step
+// (optimize --no-verify), never reaches a driver: when it is the current one,
+// the feedback recommends nothing for that scene and gives no advice from it.
+TEST_F(ApiE2E, FeedbackHidesInfeasibleOrUnverifiedRecommendations) {
+  const std::string path = "/api/v1/drivers/" + driver_a_ + "/feedback";
+  auto before = get_json(path);
+  ASSERT_FALSE(before["scenes"].empty());
+  const std::string scene_id = before["scenes"][0]["scene_id"];
+  const std::string train_class = before["scenes"][0]["train_class"];
+  ltd::store::RecommendationRun run = verified_run(scene_id, train_class);
+  ltd::store::RecommendationCycle c;
+  c.v_b_kmh = 66;
+  c.v_c_kmh = 40;
+  c.n_bc = 0.4;
+  c.n_cc = 0.5;
+  c.reduction_kpa = 170;
+  c.max_tensile_kn = 2400;  // over the limit
+  c.max_compressive_kn = 410;
+  c.t_run_s = 300;
+  c.t_goal_s = 300;
+  c.feasible = false;
+  run.cycles.push_back(c);
+  run.feasible = false;
+  auto store_run = [&] {
+    ltd::store::Store s(db_.string(), ltd::store::Store::Mode::kMustExist);
+    ltd::store::write_recommendation(s.db(), run);
+  };
+  const auto advises = [](const json& feedback) {  // the advice drawn from this run
+    for (const auto& a : feedback["advice"])
+      if (a.get<std::string>().find("reduce the pipe by 170 kPa") != std::string::npos) return true;
+    return false;
+  };
+  auto expect_none = [&](const std::string& what) {
+    auto j = get_json(path);
+    bool seen = false;
+    for (const auto& s : j["scenes"]) {
+      if (s["scene_id"] != scene_id) continue;
+      seen = true;
+      EXPECT_TRUE(s["recommendation"].is_null()) << what << ": " << s.dump();
+      for (const auto& kp : s["key_points"])
+        EXPECT_TRUE(kp["recommended"].is_null()) << what << ": " << kp.dump();
+    }
+    EXPECT_TRUE(seen) << what;
+    EXPECT_FALSE(advises(j)) << what << ": " << j["advice"].dump();
+  };
+  store_run();
+  expect_none("infeasible");
+  // Feasible by the search step only, never verified.
+  run.feasible = true;
+  run.cycles[0].feasible = true;
+  run.cycles[0].max_tensile_kn = 420;
+  run.verify_dt_s.reset();
+  store_run();
+  expect_none("unverified");
+  // The same run verified does reach the driver.
+  run.verify_dt_s = 0.005;
+  store_run();
+  auto j = get_json(path);
+  bool shown = false;
+  for (const auto& s : j["scenes"])
+    if (s["scene_id"] == scene_id) shown = s["recommendation"].is_object();
+  EXPECT_TRUE(shown) << j.dump();
+  EXPECT_TRUE(advises(j)) << j["advice"].dump();
 }
 
 TEST_F(ApiE2E, DriverTokenIsolation) {
@@ -402,6 +476,13 @@ TEST_F(ApiE2E, BadParametersAre400NamingTheParameter) {
       {"/api/v1/trips?limit=ten", "limit"},
       {"/api/v1/trips?offset=-1", "offset"},
       {"/api/v1/trips?from=2026-13-01", "from"},
+      {"/api/v1/trips?from=2024-02-31", "from"},  // no such day
+      {"/api/v1/trips?to=2023-02-29", "to"},      // not a leap year
+      {"/api/v1/trips?from=2024-1-01", "from"},
+      {"/api/v1/trips?from=2024-01-01x", "from"},
+      {"/api/v1/trips?min_score=0x10", "min_score"},  // hex
+      {"/api/v1/trips?min_score=nan", "min_score"},
+      {"/api/v1/trips?max_score=0.5abc", "max_score"},
       {"/api/v1/trips?to=yesterday", "to"},
       {"/api/v1/trips?min_score=high", "min_score"},
       {"/api/v1/trips?max_score=1e999", "max_score"},
