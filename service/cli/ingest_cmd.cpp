@@ -112,7 +112,9 @@ int run(const Opts& o) {
           {"warnings", warnings},
           {"binary", n_binary},
           {"unknown_records", n_unknown}}}};
-    std::cout << j.dump() << "\n";
+    // Paths come from the file system and need not be UTF-8: a bad byte becomes U+FFFD
+    // here (the store keeps the name the same way), so the report is always JSON.
+    std::cout << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   } else {
     std::cout << n_ing << " ingested, " << n_dup << " duplicate (" << n_same_trip
               << " same trip), " << n_rej << " rejected, " << rows << " rows, " << warnings

@@ -22,6 +22,32 @@ std::string run_cli(const std::string& args, int* exit_code) {
   return out;
 }
 
+TEST(FileNames, IngestJsonReportOfANonUtf8NameIsJson) {
+  TempDir dir;
+  const fs::path file = dir.path() / "bad\xFF\xFE.0302";
+  {
+    std::ofstream out(file, std::ios::binary);
+    out << read_file(fixture("trip_utf8.csv"));
+  }
+  const fs::path rejected = dir.path() / "worse\xFF.csv";
+  {
+    std::ofstream out(rejected, std::ios::binary);
+    out << "not an export\n";
+  }
+  const std::string db = (dir.path() / "store.db").string();
+  int rc = -1;
+  const std::string text =
+      run_cli("ingest '" + file.string() + "' '" + rejected.string() + "' --db " + db + " --json", &rc);
+  const auto j = nlohmann::json::parse(text);  // throws if the report is not JSON
+  ASSERT_EQ(j["files"].size(), 2u) << text;
+  EXPECT_EQ(j["files"][0]["status"], "ingested");
+  EXPECT_NE(j["files"][0]["path"].get<std::string>().find("bad\xEF\xBF\xBD\xEF\xBF\xBD.0302"),
+            std::string::npos);
+  EXPECT_EQ(j["files"][1]["status"], "rejected");
+  EXPECT_EQ(ingest::find_invalid_utf8(j["files"][1]["error"].get<std::string>()),
+            std::string_view::npos);
+}
+
 TEST(FileNames, NonUtf8NamesAreStoredAsValidUtf8WithTheBytesKept) {
   TempDir dir;
   const fs::path file = dir.path() / "bad\xFF\xFE.0302";
