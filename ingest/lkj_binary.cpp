@@ -421,7 +421,7 @@ class Decoder {
     if (!valid_date(static_cast<int>(2000 + yy), static_cast<int>(mo), static_cast<int>(dd)))
       fail(0x02, "start date", "not a date");
     const std::int64_t tod = time_of_day_ms(0x05);
-    char date[16];
+    char date[40];  // room for any int: GCC cannot see the valid_date bound above
     std::snprintf(date, sizeof date, "%04d-%02d-%02d", static_cast<int>(2000 + yy),
                   static_cast<int>(mo), static_cast<int>(dd));
     h.start_date = date;

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string_view>
 
+#include "ingest/civil_date.h"  // days_from_civil, valid_date
 #include "ingest/lkj_record.h"
 
 namespace ltd::ingest {
@@ -20,9 +21,6 @@ NumStatus parse_number(std::string_view s, double* out);
 // As parse_number but the value must be an integer that fits in int64.
 NumStatus parse_integer(std::string_view s, std::int64_t* out);
 
-// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's days_from_civil).
-std::int64_t days_from_civil(std::int64_t y, unsigned m, unsigned d);
-bool valid_date(int y, int m, int d);
 
 // YYYY-MM-DD, YYYY/MM/DD, YYYYMMDD or YYYY年M月D日, optionally followed by a space or
 // 'T' and anything (a time, ignored). False when not such a valid date.
