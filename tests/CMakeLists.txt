@@ -55,6 +55,18 @@ add_test(NAME browser_real_trip
                  ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/browser-real-out)
 set_tests_properties(browser_real_trip PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 
+# Repository checks (python3 standard library only): the include rule of the
+# README's layout section, every "ltd-model §N" citation resolving into
+# docs/ltd-model.md, and the tests of both checks.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME ltd_include_rule
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/check_includes.py --root ${CMAKE_SOURCE_DIR})
+add_test(NAME ltd_model_citations
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/check_citations.py --root ${CMAKE_SOURCE_DIR})
+add_test(NAME ltd_tools_checks_test
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/checks_test.py)
+set_tests_properties(ltd_include_rule ltd_model_citations ltd_tools_checks_test PROPERTIES TIMEOUT 120)
+
 if(LTD_FUZZ)
   file(GLOB fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cpp)
   foreach(f IN LISTS fuzzers)
