@@ -61,10 +61,14 @@ std::string variant(const std::string& text, int k) {
   const auto p = text.find(key);
   if (p == std::string::npos) return text + "\n";  // still a distinct file
   const auto eol = text.find('\n', p);
-  std::string out = text;
-  std::size_t end = eol == std::string::npos ? out.size() : eol;
-  if (end > p && out[end - 1] == '\r') --end;
-  out.insert(end, "-" + std::to_string(k));
+  std::size_t end = eol == std::string::npos ? text.size() : eol;
+  if (end > p && text[end - 1] == '\r') --end;
+  // Appended piece by piece: `"-" + std::to_string(k)` inserted into a copy
+  // trips GCC 12's -Wrestrict false positive (a warning fails the CI build).
+  std::string out = text.substr(0, end);
+  out += '-';
+  out += std::to_string(k);
+  out.append(text, end, std::string::npos);
   return out;
 }
 
