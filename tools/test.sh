@@ -2,7 +2,9 @@
 # The whole test suite: bootstrap, Release build + ctest, then a bounded
 # libFuzzer run of every parser fuzz target (clang build in build-fuzz/).
 # Set LTD_SKIP_FUZZ=1 to skip the fuzz stage, LTD_SANITIZE=1 to run the
-# suite under ASan/UBSan instead of Release.
+# suite under ASan/UBSan instead of Release, LTD_WERROR=ON (as CI does) to
+# build the Release tree with warnings as errors (LTD_WERROR=OFF turns it off
+# again; unset: the build tree keeps its setting, OFF when new).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/bootstrap.sh
@@ -10,7 +12,7 @@ if [ "${LTD_SANITIZE:-0}" = 1 ]; then
   BUILD_DIR=build-asan bash tools/build.sh -DLTD_SANITIZE=ON -DLTD_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
   ctest --test-dir build-asan --output-on-failure -j2
 else
-  bash tools/build.sh
+  bash tools/build.sh ${LTD_WERROR:+-DLTD_WERROR=$LTD_WERROR}
   ctest --test-dir build --output-on-failure -j2
 fi
 if [ "${LTD_SKIP_FUZZ:-0}" != 1 ] && ls tests/fuzz/*_fuzz.cpp >/dev/null 2>&1; then
