@@ -15,10 +15,11 @@ import os
 import re
 import sys
 
+from repo_files import tree_files
+
 MODEL_DOC = "docs/ltd-model.md"
 TEXT_EXTENSIONS = (".h", ".hpp", ".cpp", ".cc", ".md", ".json", ".txt", ".py", ".sh",
                    ".cmake", ".sql", ".js", ".html", ".css")
-SKIP_DIRS = {".git", "node_modules", "__pycache__"}
 HEADING_RE = re.compile(r"^#{2,4}\s+(\d+(?:\.\d+)*)\.?\s")
 SECTION = r"§\s*(\d+(?:\.\d+)*)"
 # "ltd-model §3", "ltd-model.md §7", then any ", §6" / " and §11" continuing the list.
@@ -39,14 +40,7 @@ def sections(root):
 
 
 def text_files(root):
-    for dirpath, dirnames, filenames in os.walk(root):
-        dirnames[:] = sorted(
-            d for d in dirnames
-            if d not in SKIP_DIRS and d != "build" and not d.startswith("build-")
-            and not os.path.exists(os.path.join(dirpath, d, "CMakeCache.txt")))
-        for name in sorted(filenames):
-            if name.endswith(TEXT_EXTENSIONS):
-                yield os.path.relpath(os.path.join(dirpath, name), root).replace(os.sep, "/")
+    return tree_files(root, TEXT_EXTENSIONS)
 
 
 def citations(line):

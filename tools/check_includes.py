@@ -26,9 +26,11 @@ import os
 import re
 import sys
 
+from repo_files import tree_files
+
 SOURCE_EXTENSIONS = (".h", ".hpp", ".cpp", ".cc", ".inc")
-# Folders never scanned: build trees, VCS metadata, the web dashboard, data.
-SKIP_DIRS = {".git", "web_static", "data", "schema", "docs", "node_modules", "__pycache__"}
+# Folders without C++ sources (build trees and VCS metadata: repo_files.py).
+SKIP_DIRS = {"web_static", "data", "schema", "docs"}
 ENGINE_STAGES = {"engine", "engine/analysis", "engine/optimize"}
 # Stages the engine must not include (rule 1). Any service/ sub-folder counts, and
 # gen/ covers the generator wherever it lives (service/gen/ today).
@@ -49,19 +51,8 @@ def stage_of(rel):
     return parts[0]
 
 
-def is_build_dir(path):
-    return os.path.exists(os.path.join(path, "CMakeCache.txt"))
-
-
 def source_files(root):
-    for dirpath, dirnames, filenames in os.walk(root):
-        dirnames[:] = sorted(
-            d for d in dirnames
-            if d not in SKIP_DIRS and d != "build" and not d.startswith("build-")
-            and not is_build_dir(os.path.join(dirpath, d)))
-        for name in sorted(filenames):
-            if name.endswith(SOURCE_EXTENSIONS):
-                yield os.path.relpath(os.path.join(dirpath, name), root).replace(os.sep, "/")
+    return tree_files(root, SOURCE_EXTENSIONS, SKIP_DIRS)
 
 
 def resolve(root, includer, target):
