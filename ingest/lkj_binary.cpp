@@ -24,6 +24,7 @@ constexpr unsigned char kMagic0 = 0xB0, kMagic1 = 0xF0;
 constexpr std::size_t kHeaderSize = 0x100;  // §2, magic included
 constexpr std::size_t kFirstFrame = 0x110;  // after the 16-byte opaque block (§2.3)
 constexpr std::size_t kTrailerSize = 2;     // §3: status byte + tag byte
+static_assert(kFirstFrame == kHeaderSize + 16, "the header, then its 16-byte opaque block");
 
 // ---- §4 Field encodings
 
