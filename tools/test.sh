@@ -2,9 +2,9 @@
 # The whole test suite: bootstrap, Release build + ctest, then a bounded
 # libFuzzer run of every parser fuzz target (clang build in build-fuzz/).
 # Set LTD_SKIP_FUZZ=1 to skip the fuzz stage, LTD_SANITIZE=1 to run the
-# suite under ASan/UBSan instead of Release, LTD_WERROR=ON (as CI does) to
-# build the Release tree with warnings as errors (LTD_WERROR=OFF turns it off
-# again; unset: the build tree keeps its setting, OFF when new).
+# suite under ASan/UBSan instead of Release. The Release tree is built with
+# warnings as errors (LTD_WERROR=ON, the default here and in CI); a developer
+# who needs to run the suite over a warning sets LTD_WERROR=OFF.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/bootstrap.sh
@@ -12,7 +12,7 @@ if [ "${LTD_SANITIZE:-0}" = 1 ]; then
   BUILD_DIR=build-asan bash tools/build.sh -DLTD_SANITIZE=ON -DLTD_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
   ctest --test-dir build-asan --output-on-failure -j2
 else
-  bash tools/build.sh ${LTD_WERROR:+-DLTD_WERROR=$LTD_WERROR}
+  bash tools/build.sh -DLTD_WERROR="${LTD_WERROR:-ON}"
   ctest --test-dir build --output-on-failure -j2
 fi
 if [ "${LTD_SKIP_FUZZ:-0}" != 1 ] && ls tests/fuzz/*_fuzz.cpp >/dev/null 2>&1; then
