@@ -115,6 +115,50 @@ void check_table(const std::vector<double>& x, const std::vector<double>& y, con
 
 }  // namespace
 
+double* fluid_field(FluidBrakeParams& f, const std::string& key) {
+  struct Entry {
+    const char* name;
+    double FluidBrakeParams::*member;
+  };
+  static constexpr Entry kFields[] = {
+      {"step_s", &FluidBrakeParams::step_s},
+      {"cfl", &FluidBrakeParams::cfl},
+      {"max_cell_m", &FluidBrakeParams::max_cell_m},
+      {"main_reservoir_kpa", &FluidBrakeParams::main_reservoir_kpa},
+      {"main_reservoir_l", &FluidBrakeParams::main_reservoir_l},
+      {"compressor_free_air_m3_min", &FluidBrakeParams::compressor_free_air_m3_min},
+      {"er_service_rate_kpa_s", &FluidBrakeParams::er_service_rate_kpa_s},
+      {"er_release_rate_kpa_s", &FluidBrakeParams::er_release_rate_kpa_s},
+      {"relay_band_kpa", &FluidBrakeParams::relay_band_kpa},
+      {"relay_feed_mm", &FluidBrakeParams::relay_feed_mm},
+      {"relay_exhaust_mm", &FluidBrakeParams::relay_exhaust_mm},
+      {"driver_emergency_vent_mm", &FluidBrakeParams::driver_emergency_vent_mm},
+      {"aux_volume_l", &FluidBrakeParams::aux_volume_l},
+      {"service_sensitivity_kpa", &FluidBrakeParams::service_sensitivity_kpa},
+      {"release_sensitivity_kpa", &FluidBrakeParams::release_sensitivity_kpa},
+      {"lap_band_kpa", &FluidBrakeParams::lap_band_kpa},
+      {"service_fill_mm", &FluidBrakeParams::service_fill_mm},
+      {"emergency_fill_mm", &FluidBrakeParams::emergency_fill_mm},
+      {"exhaust_mm", &FluidBrakeParams::exhaust_mm},
+      {"aux_charge_mm", &FluidBrakeParams::aux_charge_mm},
+      {"quick_service_vent_mm", &FluidBrakeParams::quick_service_vent_mm},
+      {"quick_service_close_kpa", &FluidBrakeParams::quick_service_close_kpa},
+      {"emergency_chamber_l", &FluidBrakeParams::emergency_chamber_l},
+      {"emergency_chamber_choke_mm", &FluidBrakeParams::emergency_chamber_choke_mm},
+      {"emergency_sensitivity_kpa", &FluidBrakeParams::emergency_sensitivity_kpa},
+      {"emergency_vent_mm", &FluidBrakeParams::emergency_vent_mm},
+      {"accelerated_release_l", &FluidBrakeParams::accelerated_release_l},
+      {"accelerated_release_mm", &FluidBrakeParams::accelerated_release_mm},
+      {"accelerated_release_close_kpa", &FluidBrakeParams::accelerated_release_close_kpa},
+  };
+  for (const Entry& e : kFields)
+    if (key == e.name) return &(f.*e.member);
+  if (key == "pipe_inner_diameter_m") return &f.pipe.inner_diameter_m;
+  if (key == "pipe_temperature_k") return &f.pipe.temperature_k;
+  if (key == "pipe_minor_loss_per_m") return &f.pipe.minor_loss_per_m;
+  return nullptr;
+}
+
 // ---- parameters ----------------------------------------------------------
 
 double AirBrakeParams::service_wave() const {
@@ -136,9 +180,10 @@ AirBrakeParams AirBrakeParams::from_json(const nlohmann::json& j) {
   AirBrakeParams p;
   if (!j.is_object()) throw std::invalid_argument("brake: expected an object");
   const std::string model = j.value("model", std::string("empirical"));
-  if (model != "empirical")
+  if (model != "empirical" && model != "fluid")
     throw std::invalid_argument("brake.model: unsupported model '" + model +
-                                "' (only \"empirical\" is implemented)");
+                                "' (\"empirical\" or \"fluid\")");
+  p.model = model;
   p.pipe_kpa = j.value("pipe_kpa", p.pipe_kpa);
   if (!(p.pipe_kpa >= 400.0 && p.pipe_kpa <= 700.0))
     throw std::invalid_argument("brake.pipe_kpa: must be within 400..700 kPa");
@@ -160,6 +205,28 @@ AirBrakeParams AirBrakeParams::from_json(const nlohmann::json& j) {
   num("pipe_release_tau_s", p.pipe_release_tau_s);
   num("recharge_calibration_onset_s", p.recharge_calibration_onset_s);
   num("aux_to_cylinder_volume_ratio", p.aux_to_cylinder_volume_ratio);
+  if (j.contains("fluid")) {
+    const nlohmann::json& f = j.at("fluid");
+    if (!f.is_object()) throw std::invalid_argument("brake.fluid: expected an object");
+    FluidBrakeParams& fp = p.fluid;
+    for (auto it = f.begin(); it != f.end(); ++it) {
+      const std::string& key = it.key();
+      if (key == "pipe_friction") {
+        if (!it->is_boolean()) throw std::invalid_argument("brake.fluid.pipe_friction: must be true or false");
+        fp.pipe.friction = it->get<bool>();
+        continue;
+      }
+      double* field = fluid_field(fp, key);
+      if (field == nullptr) throw std::invalid_argument("brake.fluid." + key + ": unknown field");
+      if (!it->is_number() || !std::isfinite(it->get<double>()) || !(it->get<double>() > 0.0))
+        throw std::invalid_argument("brake.fluid." + key + ": must be a number > 0");
+      *field = it->get<double>();
+    }
+    if (fp.cfl > 1.0) throw std::invalid_argument("brake.fluid.cfl: must be <= 1");
+    if (fp.step_s > 0.1) throw std::invalid_argument("brake.fluid.step_s: must be <= 0.1");
+  }
+  if (p.model == "fluid" && p.ecp)
+    throw std::invalid_argument("brake.ecp: not available with the fluid model (no pipe wave)");
   return p;
 }
 

@@ -9,8 +9,10 @@
 #include <cstddef>
 #include <nlohmann/json_fwd.hpp>
 #include <span>
+#include <string>
 #include <vector>
 
+#include "engine/brake_pipe_fluid.h"
 #include "engine/catalogue.h"
 
 namespace ltd::engine {
@@ -20,10 +22,53 @@ struct BrakeSource {
   double delay_s = 0.0;     // radio delay after the master command (0 for the master)
 };
 
+// Numbers of the fluid model (fluid_air_brake.h) that are not shared with the
+// empirical one. Sources and assumptions: fluid_air_brake.cpp and
+// docs/engine.md ("Fluid brake model"); the two charging orifices are the only
+// numbers calibrated (to the §3 recharge table).
+struct FluidBrakeParams {
+  BrakePipeParams pipe;
+  double step_s = 0.02;      // own step (s); CFL limits it further when needed
+  double cfl = 0.8;
+  double max_cell_m = 12.5;  // pipe cells per vehicle = ceil(length / max_cell_m)
+  // Driver's brake valve and relay valve (every brake source).
+  double main_reservoir_kpa = 850.0;        // governor cut-out and initial pressure
+  double main_reservoir_l = 1000.0;         // per brake source
+  double compressor_free_air_m3_min = 2.4;  // per brake source, free air delivered
+  double er_service_rate_kpa_s = 170.0 / 6.0;
+  double er_release_rate_kpa_s = 50.0;
+  double relay_band_kpa = 10.0;
+  double relay_feed_mm = 4.8;  // calibrated (§3 recharge table)
+  double relay_exhaust_mm = 15.0;
+  double driver_emergency_vent_mm = 25.0;
+  // 120 distributing valve, per vehicle.
+  double aux_volume_l = 40.0;
+  double service_sensitivity_kpa = 10.0;
+  double release_sensitivity_kpa = 10.0;
+  double lap_band_kpa = 5.0;
+  double service_fill_mm = 3.0;
+  double emergency_fill_mm = 4.0;
+  double exhaust_mm = 2.0;
+  double aux_charge_mm = 0.75;  // calibrated (§3 recharge table)
+  double quick_service_vent_mm = 1.5;
+  double quick_service_close_kpa = 50.0;
+  double emergency_chamber_l = 1.5;
+  double emergency_chamber_choke_mm = 1.2;
+  double emergency_sensitivity_kpa = 60.0;
+  double emergency_vent_mm = 12.0;
+  // Accelerated release: a reservoir charged from the pipe (check valve) that
+  // the released valve empties back into its own pipe while the cylinder
+  // exhausts above the closing pressure, carrying the release wave.
+  double accelerated_release_l = 11.0;
+  double accelerated_release_mm = 4.0;
+  double accelerated_release_close_kpa = 40.0;
+};
+
 // Every tunable number of the empirical model, with its source in air_brake.cpp
 // and in docs/engine.md. Defaults reproduce the measured tables of §3
 // (30,000 t "1+1+1+1" combined train, 600 kPa, 120 / 120-1 valves).
 struct AirBrakeParams {
+  std::string model = "empirical";  // | "fluid" (FluidAirBrake)
   double pipe_kpa = 600.0;       // standard brake-pipe pressure
   bool ecp = false;              // simultaneous application
   double service_wave_ms = 0.0;  // 0 = default for pipe_kpa
@@ -57,6 +102,8 @@ struct AirBrakeParams {
   double pipe_emergency_tau_s = 0.5;  // local pipe venting in emergency
   double pipe_release_tau_s = 5.0;    // local pipe recharge after release
 
+  FluidBrakeParams fluid;  // used when model == "fluid"
+
   double service_wave() const;       // m/s, default when the field is 0
   double emergency_wave() const;     // m/s
   double release_wave() const;       // m/s
@@ -66,6 +113,11 @@ struct AirBrakeParams {
   // std::invalid_argument for an unknown model or an out-of-range pipe pressure.
   static AirBrakeParams from_json(const nlohmann::json& j);
 };
+
+// The number field of FluidBrakeParams named `key` as the scenario's
+// "brake": {"fluid": {...}} object spells it (the field names, plus
+// pipe_inner_diameter_m, pipe_temperature_k, pipe_minor_loss_per_m), or null.
+double* fluid_field(FluidBrakeParams& f, const std::string& key);
 
 // Master driver command to the automatic brake, as the record shows it.
 struct BrakeCommand {

@@ -125,13 +125,29 @@ AirBrakeParams parse_brake(const json& b) {
              {"model", "pipe_kpa", "ecp", "service_wave_ms", "emergency_wave_ms",
               "release_wave_ms", "service_rise_tau_s", "emergency_rise_tau_s", "exhaust_tau_s",
               "pipe_service_tau_s", "pipe_emergency_tau_s", "pipe_release_tau_s",
-              "recharge_calibration_onset_s", "aux_to_cylinder_volume_ratio"});
+              "recharge_calibration_onset_s", "aux_to_cylinder_volume_ratio", "fluid"});
   const std::string model = string(b, "model", p, "empirical");
-  if (model != "empirical") fail("brake.model", "must be \"empirical\"");
+  if (model != "empirical" && model != "fluid")
+    fail("brake.model", "must be \"empirical\" or \"fluid\"");
   number(b, "pipe_kpa", p, 600.0, {400.0, 700.0});
-  boolean(b, "ecp", p, false);
+  if (boolean(b, "ecp", p, false) && model == "fluid")
+    fail("brake.ecp", "not available with the fluid model (ECP has no pipe wave)");
+  if (const json* fl = find(b, "fluid")) {
+    require_object(*fl, "brake.fluid");
+    FluidBrakeParams probe;
+    for (auto it = fl->begin(); it != fl->end(); ++it) {
+      const std::string fp = join("brake.fluid", it.key());
+      if (it.key() == "pipe_friction") {
+        boolean(*fl, "pipe_friction", "brake.fluid", true);
+        continue;
+      }
+      if (fluid_field(probe, it.key()) == nullptr) fail(fp, "unknown field");
+      in_range(as_number(it.value(), fp), fp,
+               {0.0, it.key() == "cfl" ? 1.0 : (it.key() == "step_s" ? 0.1 : 1e6), true});
+    }
+  }
   for (auto it = b.begin(); it != b.end(); ++it)
-    if (it.key() != "model" && it.key() != "ecp")
+    if (it.key() != "model" && it.key() != "ecp" && it.key() != "fluid")
       in_range(as_number(it.value(), join(p, it.key())), join(p, it.key()), {0.0});
   return AirBrakeParams::from_json(b);
 }
@@ -232,7 +248,7 @@ Scenario parse_scenario(const json& j, const Catalogue& catalogue) {
               "connection_model", "locked_stiffness_kn_per_m", "brake", "locotrol_delay_s",
               "line", "initial", "duration_s", "stop_when_stopped", "integrator", "dt_s",
               "controls", "resistance_scale", "brake_efficiency_scale", "sample_s", "solver",
-              "name", "description"});
+              "name", "description", "brake_trace"});
   Scenario s;
   TrainSetup& setup = s.setup;
 
@@ -335,6 +351,25 @@ Scenario parse_scenario(const json& j, const Catalogue& catalogue) {
         number(*so, "newmark_gamma", "solver", s.options.newmark_gamma, {0.5, 1.0});
   }
   if (const json* c = find(j, "controls")) s.controls = parse_controls(*c, setup.brake.pipe_kpa);
+  if (const json* bt = find(j, "brake_trace")) {
+    const std::string p = "brake_trace";
+    require_object(*bt, p);
+    check_keys(*bt, p, {"vehicles", "sample_s"});
+    const json* v = find(*bt, "vehicles");
+    if (!v) fail(join(p, "vehicles"), "is required");
+    if (!v->is_array() || v->empty()) fail(join(p, "vehicles"), "must be a non-empty array");
+    const std::size_t n = setup.consist.vehicles.size();
+    for (std::size_t i = 0; i < v->size(); ++i) {
+      const std::string vp = index(join(p, "vehicles"), i);
+      const double x = in_range(as_number((*v)[i], vp), vp, {1.0, static_cast<double>(n)});
+      if (x != std::floor(x)) fail(vp, "must be an integer (1 = the head vehicle)");
+      s.trace_vehicles.push_back(static_cast<std::size_t>(x));
+    }
+    s.trace_sample_s = number(*bt, "sample_s", p, 0.5, {0.0, 60.0, true});
+    if (s.duration_s / s.trace_sample_s > kMaxScenarioSamples)
+      fail(join(p, "sample_s"), "gives " + sci(s.duration_s / s.trace_sample_s) +
+                                    " samples, over the limit of " + sci(kMaxScenarioSamples));
+  }
   for (const char* key : {"name", "description"})
     if (const json* v = find(j, key); v && !v->is_string()) fail(key, "must be a string");
   return s;
@@ -353,6 +388,21 @@ ScenarioResult run_scenario(const Scenario& sc) {
   r.coupler_max_compressive_kn.assign(n - 1, 0.0);
   r.cylinder_onset_s.assign(n, -1.0);
   r.kinetic_start_j = sim.energy().kinetic_j;
+  r.brake_model = sc.setup.brake.model;
+  GearCapacityMonitor gears(sim);
+  BrakeTrace trace;
+  double next_trace = 0.0;
+  trace.vehicles = sc.trace_vehicles;
+  trace.pipe_kpa.resize(trace.vehicles.size());
+  trace.cylinder_kpa.resize(trace.vehicles.size());
+  auto trace_sample = [&] {
+    trace.t_s.push_back(sim.time_s());
+    for (std::size_t k = 0; k < trace.vehicles.size(); ++k) {
+      trace.pipe_kpa[k].push_back(sim.brake_pipe_kpa(trace.vehicles[k] - 1));
+      trace.cylinder_kpa[k].push_back(sim.brake_cylinder_kpa(trace.vehicles[k] - 1));
+    }
+    next_trace += sc.trace_sample_s;
+  };
   const double head_half = 0.5 * veh[0].length_m;
   auto head_pos = [&] { return sim.state().position_m[0] + head_half; };
   auto coupler_pos = [&](std::size_t k) {
@@ -386,8 +436,10 @@ ScenarioResult run_scenario(const Scenario& sc) {
       }
     }
     if (t >= next_sample - eps) sample();
+    if (!trace.vehicles.empty() && t >= next_trace - eps) trace_sample();
     if (t >= sc.duration_s - eps) break;
     sim.step();
+    gears.observe(sim, sc.options.dt_s, sim.time_s());
 
     const auto f = sim.coupler_force_n();
     for (std::size_t k = 0; k < f.size(); ++k) {
@@ -407,10 +459,9 @@ ScenarioResult run_scenario(const Scenario& sc) {
       }
     }
     if (brake_seen && onsets_left > 0) {
-      const EmpiricalAirBrake& b = sim.air_brake();
       for (std::size_t i = 0; i < n; ++i) {
-        if (r.cylinder_onset_s[i] < 0.0 && b.onset_s(i) >= 0.0) {
-          r.cylinder_onset_s[i] = b.onset_s(i);
+        if (r.cylinder_onset_s[i] < 0.0 && sim.brake_onset_s(i) >= 0.0) {
+          r.cylinder_onset_s[i] = sim.brake_onset_s(i);
           --onsets_left;
         }
       }
@@ -431,6 +482,8 @@ ScenarioResult run_scenario(const Scenario& sc) {
   r.simulated_s = sim.time_s();
   r.energy = sim.energy();
   r.solver = sim.solver_stats();
+  r.gear_capacity = gears.report();
+  if (!trace.vehicles.empty()) r.brake_trace = std::move(trace);
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return r;
 }
@@ -484,6 +537,16 @@ nlohmann::json ScenarioResult::to_json() const {
   json onset = json::array();
   for (double t : cylinder_onset_s) onset.push_back(t >= 0.0 ? json(t) : json(nullptr));
   j["cylinder_onset_s"] = std::move(onset);
+  j["brake_model"] = brake_model;
+  j["gear_capacity"] = gear_capacity;
+  if (brake_trace) {
+    json vs = json::array();
+    for (std::size_t k = 0; k < brake_trace->vehicles.size(); ++k)
+      vs.push_back({{"vehicle", brake_trace->vehicles[k]},
+                    {"pipe_kPa", brake_trace->pipe_kpa[k]},
+                    {"cylinder_kPa", brake_trace->cylinder_kpa[k]}});
+    j["brake_trace"] = {{"t_s", brake_trace->t_s}, {"vehicles", std::move(vs)}};
+  }
   j["solver"] = {{"steps", solver.steps},
                  {"evaluations", solver.evaluations},
                  {"iterations", solver.iterations},

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/catalogue.h"
+#include "engine/gear_capacity.h"
 #include "engine/simulator.h"
 
 namespace ltd::engine {
@@ -30,6 +31,10 @@ struct Scenario {
   bool stop_when_stopped = false;
   double sample_s = 1.0;  // head trace interval
   std::vector<ScenarioControl> controls;  // sorted by t_s
+  // Brake trace: pipe and cylinder pressure of these vehicles (1-based from the
+  // head) every trace_sample_s; empty = none.
+  std::vector<std::size_t> trace_vehicles;
+  double trace_sample_s = 0.5;
 };
 
 // Work bounds of one scenario: duration_s / dt_s steps (2e8 = the longest
@@ -56,6 +61,12 @@ struct HeadSample {
   double t_s, speed_kmh, position_m;  // position of the head vehicle's front
 };
 
+struct BrakeTrace {
+  std::vector<std::size_t> vehicles;  // 1-based
+  std::vector<double> t_s;
+  std::vector<std::vector<double>> pipe_kpa, cylinder_kpa;  // [vehicle][sample], gauge
+};
+
 struct ScenarioResult {
   std::size_t vehicles = 0;
   double simulated_s = 0.0, wall_s = 0.0;
@@ -70,6 +81,9 @@ struct ScenarioResult {
   double kinetic_start_j = 0.0;    // kinetic energy at t = 0
   std::vector<double> cylinder_onset_s;  // first application, per vehicle; < 0 = none
   Simulator::SolverStats solver;
+  std::string brake_model;         // "empirical" | "fluid"
+  GearCapacityReport gear_capacity;  // connections solid / over the coupler limit
+  std::optional<BrakeTrace> brake_trace;
   nlohmann::json to_json() const;  // the documented output object
 };
 

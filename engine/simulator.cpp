@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "engine/integrator.h"
@@ -83,6 +84,8 @@ struct Simulator::Impl final : ChainSystem {
   std::vector<int> group;            // locomotive group, -1 otherwise
   std::vector<double> pos0_m;        // initial line position of each centre
   std::vector<double> group_delay_s; // per group, 0 for the master
+  std::vector<double> solid_dx_m;     // per connection: |dx| at which both gears are solid
+  std::vector<double> full_stroke_n;  // per connection: force of the gear pair at full stroke
   double dt = 0.0;
   IntegratorHolder integrator;
 
@@ -106,6 +109,11 @@ struct Simulator::Impl final : ChainSystem {
   std::vector<LevelCommand> queue;                      // kQueueCapacity per group
   std::vector<std::size_t> q_head, q_count;
   EmpiricalAirBrake brake;
+  FluidAirBrake fluid;     // the active brake when use_fluid
+  bool use_fluid = false;  // setup.brake.model == "fluid"
+  std::span<const double> cylinders() const {
+    return use_fluid ? fluid.cylinder_kpa() : brake.cylinder_kpa();
+  }
   std::size_t moving = 0;
   bool settled_start = false;  // first loads: forces at their targets (InitialState levels)
   EnergyLedger ledger;  // work terms; kinetic / potential filled on demand
@@ -160,7 +168,7 @@ struct Simulator::Impl final : ChainSystem {
   void prepare_loads() {
     deliver_due();
     const std::size_t n = size();
-    const auto cyl = brake.cylinder_kpa();
+    const auto cyl = cylinders();
     const bool have_cyl = cyl.size() == n;
     for (std::size_t i = 0; i < n; ++i) {
       const VehicleType& vt = *type[i];
@@ -275,7 +283,7 @@ struct Simulator::Impl final : ChainSystem {
       state.coupler_force_n[k] = conn_force_n[k];
       state.coupler_dx_m[k] = u_m[k] - u_m[k + 1];
     }
-    const auto cyl = brake.cylinder_kpa();
+    const auto cyl = cylinders();
     for (std::size_t i = 0; i < n; ++i) state.cylinder_kpa[i] = i < cyl.size() ? cyl[i] : 0.0;
     state_dirty = false;
   }
@@ -342,6 +350,22 @@ Simulator::Simulator(const TrainSetup& setup, const LineProfile& line, const Sim
     p.front_gear = gear_of(veh[k], setup, lenient);
     p.rear_gear = gear_of(veh[k + 1], setup, lenient);
   }
+  // Gear capacity: a connection is solid once the slack is taken up and both
+  // gears are at full stroke (the locked stiffness carries the rest).
+  s.solid_dx_m.assign(n - 1, std::numeric_limits<double>::infinity());
+  s.full_stroke_n.assign(n - 1, 0.0);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const ConnectionParams& p = params[k];
+    if (p.drawbar || (p.front_gear == nullptr && p.rear_gear == nullptr)) continue;
+    double stroke = 0.0, force = 0.0;
+    for (const DraftGearType* g : {p.front_gear, p.rear_gear}) {
+      if (g == nullptr) continue;
+      stroke += g->max_stroke_m;
+      if (!g->load_n.empty()) force = std::max(force, g->load_n.back());
+    }
+    s.solid_dx_m[k] = 0.5 * p.slack_m + stroke;
+    s.full_stroke_n[k] = force;
+  }
   s.connections = s.model->bind(std::move(params));
   s.memory.assign(n - 1, ConnectionMemory{});
 
@@ -380,7 +404,18 @@ Simulator::Simulator(const TrainSetup& setup, const LineProfile& line, const Sim
     }
   }
   if (sources.empty()) sources.push_back({0, 0.0});  // unpowered test trains
-  s.brake = EmpiricalAirBrake(setup.brake, offset, sources);
+  s.use_fluid = setup.brake.model == "fluid";
+  if (s.use_fluid) {
+    std::vector<double> lengths(n);
+    std::vector<int> valves(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      lengths[i] = veh[i].length_m;
+      valves[i] = veh[i].type->brake.cylinders > 0 ? veh[i].count : 0;
+    }
+    s.fluid = FluidAirBrake(setup.brake, std::move(lengths), std::move(valves), sources);
+  } else {
+    s.brake = EmpiricalAirBrake(setup.brake, offset, sources);
+  }
 
   for (auto* vec : {&s.f_trac, &s.f_eb, &s.f_air, &s.f_res, &s.p_trac, &s.p_eb, &s.p_air,
                     &s.p_res, &s.u_start})
@@ -423,7 +458,12 @@ void Simulator::set_electric_brake_level(double level) {
   impl_->command_levels(0.0, level);
 }
 
-void Simulator::brake(const BrakeCommand& cmd) { impl_->brake.command(impl_->time(), cmd); }
+void Simulator::brake(const BrakeCommand& cmd) {
+  if (impl_->use_fluid)
+    impl_->fluid.command(impl_->time(), cmd);
+  else
+    impl_->brake.command(impl_->time(), cmd);
+}
 
 void Simulator::set_brake_efficiency_scale(double scale) {
   if (!(scale >= 0.0) || !std::isfinite(scale))
@@ -432,6 +472,9 @@ void Simulator::set_brake_efficiency_scale(double scale) {
 }
 
 double Simulator::vehicle_speed_ms(std::size_t i) const { return impl_->v_ms.at(i); }
+double Simulator::coupler_dx_m(std::size_t k) const { return impl_->u_m[k] - impl_->u_m[k + 1]; }
+std::span<const double> Simulator::gear_solid_dx_m() const { return impl_->solid_dx_m; }
+std::span<const double> Simulator::gear_full_stroke_force_n() const { return impl_->full_stroke_n; }
 double Simulator::vehicle_position_m(std::size_t i) const {
   return impl_->pos0_m.at(i) + impl_->u_m.at(i);
 }
@@ -444,7 +487,10 @@ void Simulator::step() {
   s.integrator->step(s, s.dt);
   ++s.steps;
   s.book_step();
-  s.brake.advance(t, s.dt);
+  if (s.use_fluid)
+    s.fluid.advance(t, s.dt);
+  else
+    s.brake.advance(t, s.dt);
   s.state_dirty = true;
 }
 
@@ -476,7 +522,25 @@ const EnergyLedger& Simulator::energy() const {
 
 const TrainSetup& Simulator::setup() const { return impl_->setup; }
 std::span<const double> Simulator::coupler_force_n() const { return impl_->conn_force_n; }
-const EmpiricalAirBrake& Simulator::air_brake() const { return impl_->brake; }
+const EmpiricalAirBrake& Simulator::air_brake() const {
+  if (impl_->use_fluid)
+    throw std::logic_error("Simulator::air_brake: the fluid brake model is active (fluid_air_brake())");
+  return impl_->brake;
+}
+const FluidAirBrake* Simulator::fluid_air_brake() const {
+  return impl_->use_fluid ? &impl_->fluid : nullptr;
+}
+double Simulator::brake_onset_s(std::size_t i) const {
+  return impl_->use_fluid ? impl_->fluid.onset_s(i) : impl_->brake.onset_s(i);
+}
+double Simulator::brake_pipe_kpa(std::size_t i) const {
+  return impl_->use_fluid ? impl_->fluid.pipe_kpa_at(i) : impl_->brake.pipe_kpa_at(i);
+}
+double Simulator::brake_cylinder_kpa(std::size_t i) const { return impl_->cylinders()[i]; }
+double Simulator::brake_aux_kpa(std::size_t i) const {
+  return impl_->use_fluid ? impl_->fluid.aux_reservoir_kpa()[i]
+                          : impl_->brake.aux_reservoir_kpa()[i];
+}
 const SimOptions& Simulator::options() const { return impl_->options; }
 
 Simulator::SolverStats Simulator::solver_stats() const {

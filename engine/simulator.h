@@ -14,6 +14,7 @@
 #include "engine/air_brake.h"
 #include "engine/consist.h"
 #include "engine/draft_gear.h"
+#include "engine/fluid_air_brake.h"
 #include "engine/line.h"
 
 namespace ltd::engine {
@@ -116,7 +117,25 @@ class Simulator {
   // Speed and line position of the centre of vehicle i, without refreshing state().
   double vehicle_speed_ms(std::size_t i) const;
   double vehicle_position_m(std::size_t i) const;
+  // Deflection of connection k (tension positive, as TrainState::coupler_dx_m).
+  double coupler_dx_m(std::size_t k) const;
+  // Per connection (size n-1): the |deflection| at which the slack is taken up
+  // and both draft gears are at full stroke (infinity for drawbars and
+  // connections without gear data), and the force of the gear pair at full
+  // stroke from the gear data (0 when none). Used by gear_capacity.h.
+  std::span<const double> gear_solid_dx_m() const;
+  std::span<const double> gear_full_stroke_force_n() const;
+  // The empirical brake; throws std::logic_error when the fluid model is active.
   const EmpiricalAirBrake& air_brake() const;
+  // The fluid brake (setup.brake.model == "fluid"), else null.
+  const FluidAirBrake* fluid_air_brake() const;
+  // Read-outs of whichever brake model is active, per vehicle: latest
+  // application onset (s, < 0 none), pipe pressure at the valve, cylinder and
+  // auxiliary reservoir (kPa gauge).
+  double brake_onset_s(std::size_t i) const;
+  double brake_pipe_kpa(std::size_t i) const;
+  double brake_cylinder_kpa(std::size_t i) const;
+  double brake_aux_kpa(std::size_t i) const;
   // Cumulative solver counters (steps, connection sweeps, Newton iterations,
   // steps that hit max_iterations).
   struct SolverStats {

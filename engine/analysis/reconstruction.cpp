@@ -479,6 +479,7 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
     const double dt = so.dt_s;
     const int head_every = std::max(1, static_cast<int>(std::lround(0.1 / dt)));
     ErrorSum err;
+    engine::GearCapacityMonitor gears(sim);
     CouplerPeak tensile, compressive;
     double sim_t_enter = kNaN, sim_t_exit = kNaN;
     bool energy_started = false;
@@ -496,6 +497,7 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
     auto on_step = [&](double t_after) {
       ++step;
       if (t_after >= t_enter && t_after <= t_exit) {
+        gears.observe(sim, dt, t_after);
         if (!energy_started) {
           e0 = sim.energy();
           energy_started = true;
@@ -584,6 +586,11 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
     }
     out.max_tensile = tensile;
     out.max_compressive = compressive;
+    out.gear_capacity = gears.report();
+    for (engine::ConnectionCapacity& c : out.gear_capacity.connections) {
+      c.first_solid_position_m = frame.to_km_post_m(c.first_solid_position_m);
+      c.first_over_limit_position_m = frame.to_km_post_m(c.first_over_limit_position_m);
+    }
     out.f_cmax_kn = std::max(std::abs(tensile.force_kn), std::abs(compressive.force_kn));
     out.w_t_kwh = out.traction_work_kwh + out.electric_brake_work_kwh;
     if (!std::isnan(sim_t_enter) && !std::isnan(sim_t_exit)) {
@@ -682,6 +689,14 @@ void to_json(nlohmann::json& j, const SceneReconstruction& r) {
                    {"evaluations", r.solver_evaluations},
                    {"not_converged", r.solver_not_converged}}},
        {"wall_s", r.wall_s}};
+  nlohmann::json gears = r.gear_capacity;
+  for (auto& c : gears["connections"]) {
+    c["first_solid_km_post_m"] = c["first_solid_position_m"];
+    c["first_over_limit_km_post_m"] = c["first_over_limit_position_m"];
+    c.erase("first_solid_position_m");
+    c.erase("first_over_limit_position_m");
+  }
+  j["gear_capacity"] = std::move(gears);
   if (!r.error.empty()) j["error"] = r.error;
 }
 

@@ -14,6 +14,7 @@
 #include "engine/analysis/key_points.h"
 #include "engine/analysis/scenes.h"
 #include "engine/analysis/timeline.h"
+#include "engine/gear_capacity.h"
 #include "engine/simulator.h"
 
 namespace ltd::analysis {
@@ -114,6 +115,9 @@ struct CouplerPeak {
 };
 
 struct SceneReconstruction {
+  // Connections solid / over the coupler limit in [A, exit] (trip times; the
+  // positions converted to km posts in the JSON: first_*_km_post_m).
+  engine::GearCapacityReport gear_capacity;
   bool ok = false;
   std::string error;  // why not (no consist, simulator threw, ...)
   double t_start_s = kNaN, t_end_s = kNaN;  // simulated span (trip time)

@@ -1,5 +1,8 @@
-// `ltdscore simulate --scenario FILE.json [--out FILE.json]`: run one scenario
-// (docs/scenario.md) and write the result JSON (stdout without --out).
+// `ltdscore simulate --scenario FILE.json [--out FILE.json]
+//  [--brake-trace 1,26,77 [--brake-trace-sample S]]`: run one scenario
+// (docs/scenario.md) and write the result JSON (stdout without --out); the
+// brake trace (pipe and cylinder pressure of the chosen vehicles over time) is
+// the scenario's "brake_trace" object given on the command line.
 // Exit codes: 0 ok, 2 bad command line, 3 unreadable file / bad JSON / invalid
 // scenario (the message names the field).
 #include <nlohmann/json.hpp>
@@ -10,6 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "engine/catalogue.h"
 #include "engine/scenario.h"
@@ -21,6 +25,8 @@ struct Opts {
   std::string scenario;
   std::string out;
   int indent = 2;
+  std::vector<int> trace;  // 1-based vehicles
+  double trace_sample_s = 0.5;
 };
 
 int run(const Opts& o) {
@@ -36,6 +42,8 @@ int run(const Opts& o) {
     std::cerr << "ltdscore simulate: error: " << o.scenario << ": bad JSON: " << e.what() << "\n";
     return ltd::cli::kExitFailure;
   }
+  if (!o.trace.empty() && doc.is_object())
+    doc["brake_trace"] = {{"vehicles", o.trace}, {"sample_s", o.trace_sample_s}};
   ltd::engine::ScenarioResult result;
   try {
     result = ltd::engine::run_scenario(doc, ltd::engine::Catalogue::builtin());
@@ -64,6 +72,11 @@ ltd::cli::Command reg{
       app.add_option("--scenario", opts->scenario, "Scenario JSON file")->required();
       app.add_option("--out", opts->out, "Result JSON file (default: stdout)");
       app.add_option("--indent", opts->indent, "JSON indentation (-1 = compact)")
+          ->capture_default_str();
+      app.add_option("--brake-trace", opts->trace,
+                     "Vehicles (1 = head) whose pipe and cylinder pressure are written over time")
+          ->delimiter(',');
+      app.add_option("--brake-trace-sample", opts->trace_sample_s, "Brake trace interval (s)")
           ->capture_default_str();
       return [opts]() { return run(*opts); };
     }};

@@ -455,8 +455,12 @@ TEST(AirBrakeParams, FromJson) {
   EXPECT_TRUE(p.ecp);
   EXPECT_NEAR(p.max_reduction_kpa(), 140.0, 1e-12);
   EXPECT_EQ(p.service_wave(), 180.0);
-  EXPECT_THROW(AirBrakeParams::from_json(nlohmann::json::parse(R"({"model":"fluid"})")),
+  EXPECT_THROW(AirBrakeParams::from_json(nlohmann::json::parse(R"({"model":"hydraulic"})")),
                std::invalid_argument);
+  EXPECT_EQ(AirBrakeParams::from_json(nlohmann::json::parse(R"({"model":"fluid"})")).model, "fluid");
+  EXPECT_THROW(
+      AirBrakeParams::from_json(nlohmann::json::parse(R"({"model":"fluid","fluid":{"x":1}})")),
+      std::invalid_argument);
   EXPECT_THROW(AirBrakeParams::from_json(nlohmann::json::parse(R"({"pipe_kpa":60})")),
                std::invalid_argument);
   EXPECT_THROW(EmpiricalAirBrake(AirBrakeParams{}, {0.0, 12.0}, {{5, 0.0}}), std::invalid_argument);
