@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""Force audit runs of docs/validation.md: each case with the empirical and the
+fluid brake model through `ltdscore simulate`, a Markdown table of the figures
+on stdout, and the brake build-up picture (docs/img/brake_build_up.svg).
+
+    tools/validation_runs.py [--ltdscore build/service/ltdscore] [--out-dir /tmp/ltd-validation]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def scenario(formation, controls, duration, delay=None, grades=None, speed=60.0, trace=None, model="empirical"):
+    s = {
+        "formation": formation,
+        "unit_size": 2,
+        "coupler_slack_mm": 9.5,
+        "draft_gear": {"wagon": "HM-1", "locomotive": "QKX100"},
+        "brake": {"model": model},
+        "line": {"grades": grades or [{"from_m": -100000, "to_m": 100000, "permille": 0.0}]},
+        "initial": {"speed_kmh": speed, "head_position_m": 0.0},
+        "duration_s": duration,
+        "stop_when_stopped": True,
+        "controls": controls,
+    }
+    if delay is not None:
+        s["locotrol_delay_s"] = delay
+    if trace:
+        s["brake_trace"] = {"vehicles": trace, "sample_s": 0.25}
+    return s
+
+
+def run(ltdscore, out_dir, name, sc):
+    path = os.path.join(out_dir, name + ".json")
+    res = os.path.join(out_dir, name + ".result.json")
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(sc, f)
+    subprocess.run([ltdscore, "simulate", "--scenario", path, "--out", res, "--indent", "-1"], check=True)
+    with open(res, encoding="utf-8") as f:
+        return json.load(f), res
+
+
+def both(ltdscore, out_dir, name, **kw):
+    return {m: run(ltdscore, out_dir, f"{name}-{m}", scenario(model=m, **kw)) for m in ("empirical", "fluid")}
+
+
+def row(label, res):
+    cells = [label]
+    for m in ("empirical", "fluid"):
+        r = res[m][0]
+        at = r.get("max_compressive_at") or {}
+        gc = r["gear_capacity"]
+        cells += [f'{r["max_compressive_kN"]:.0f}', str(at.get("coupler", "-")),
+                  f'{r["max_tensile_kN"]:.0f}',
+                  "-" if r["stopping_distance_m"] is None else f'{r["stopping_distance_m"]:.0f}',
+                  "yes" if gc["exceeded"] else "no"]
+    return "| " + " | ".join(cells) + " |"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ltdscore", default=os.path.join(ROOT, "build", "ltdscore"))
+    ap.add_argument("--out-dir", default="/tmp/ltd-validation")
+    a = ap.parse_args()
+    os.makedirs(a.out_dir, exist_ok=True)
+    print("| case | emp. max C kN | at | emp. max T kN | emp. stop m | emp. gear limit | "
+          "fluid max C kN | at | fluid max T kN | fluid stop m | fluid gear limit |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+
+    f40 = "HXD1F + 165*C96 + HXD1F + 165*C96"
+    f100 = " + ".join(["HXD1F + 165*C96"] * 5)
+    full = [{"t_s": 1.0, "service_reduction_kpa": 170}]
+    emerg = [{"t_s": 1.0, "emergency": True}]
+    for label, form, d in (("40 kt DP", f40, 3.0), ("100 kt DP", f100, 3.0)):
+        s = both(a.ltdscore, a.out_dir, label.split()[0] + "-full", formation=form, controls=full, duration=200, delay=d)
+        e = both(a.ltdscore, a.out_dir, label.split()[0] + "-emerg", formation=form, controls=emerg, duration=200, delay=d)
+        print(row(f"{label}, full service from 60 km/h, 3 s delay", s))
+        print(row(f"{label}, emergency from 60 km/h, 3 s delay", e))
+        ratio = {m: e[m][0]["max_compressive_kN"] / max(1e-9, s[m][0]["max_compressive_kN"]) for m in s}
+        print(f"| {label}: emergency / service peak compression | {ratio['empirical']:.2f} | | | | | {ratio['fluid']:.2f} | | | | |")
+
+    f30 = "2*HXD1 + 105*C80B + 2*HXD1 + 105*C80B + 2*HXD1 + 105*C80B + SS4G"
+    for lag in (0.0, 2.0, 3.0, 6.0):
+        r = both(a.ltdscore, a.out_dir, f"30kt-emerg-lag{lag:g}", formation=f30, controls=emerg, duration=200,
+                 delay=lag, speed=70.0)
+        print(row(f"30 kt 1+1+1+1 emergency from 70 km/h, slave lag {lag:g} s", r))
+    for lags in ([6.0, 0.0, 0.0], [0.0, 6.0, 0.0], [0.0, 0.0, 6.0]):
+        r = both(a.ltdscore, a.out_dir, "30kt-emerg-uneven-" + "-".join(f"{x:g}" for x in lags), formation=f30,
+                 controls=emerg, duration=200, delay=lags, speed=70.0)
+        print(row(f"30 kt emergency, slave lags {lags} s", r))
+
+    # 13 permille downgrade meeting a flatter grade, full service with the
+    # grade change 55 % back along the 40 kt train (~2,200 m) at the application.
+    for flat in (0.0, 6.5):
+        g = [{"from_m": -100000, "to_m": -2200, "permille": -13.0},
+             {"from_m": -2200, "to_m": 100000, "permille": -flat}]
+        r = both(a.ltdscore, a.out_dir, f"40kt-grade-13-{flat:g}", formation=f40, controls=full, duration=200,
+                 delay=3.0, grades=g, speed=60.0)
+        print(row(f"40 kt, full service, -13 ‰ meeting -{flat:g} ‰ 55 % back", r))
+
+    # Cole Fig. 9.32: emergency, locomotives at the lead and mid train; pipe and
+    # cylinder at vehicles 3, 26, 77, 105 (head-end block behind the mid loco).
+    cole = "HXD1 + 52*C80 + HXD1 + 52*C80"
+    r = both(a.ltdscore, a.out_dir, "cole-9-32", formation=cole, controls=emerg, duration=40, delay=0.0,
+             speed=60.0, trace=[3, 26, 77, 105])
+    print(row("Cole Fig. 9.32 layout, emergency, lead + mid locomotive", r))
+    # Brake build-up along the 20 kt train, 70 kPa service, 2.5 s delay.
+    f20 = "HXD1 + 105*C80 + HXD1 + 105*C80"
+    b = both(a.ltdscore, a.out_dir, "20kt-service70", formation=f20, controls=[{"t_s": 1.0, "service_reduction_kpa": 70}],
+             duration=40, delay=2.5, speed=60.0, trace=[1, 27, 54, 80, 107, 160])
+    print(row("20 kt 1+1, 70 kPa service from 60 km/h, 2.5 s delay", b))
+    svg = os.path.join(ROOT, "docs", "img")
+    os.makedirs(svg, exist_ok=True)
+    for name, res in (("brake_build_up.svg", b), ("cole_9_32_emergency.svg", r)):
+        subprocess.run([sys.executable, os.path.join(HERE, "brake_trace_svg.py"), os.path.join(svg, name),
+                        "fluid=" + res["fluid"][1], "empirical=" + res["empirical"][1]], check=True)
+
+
+if __name__ == "__main__":
+    main()
