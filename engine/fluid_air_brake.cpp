@@ -67,8 +67,12 @@ double clamp01(double x) { return std::clamp(x, 0.0, 1.0); }
 
 // Mass (kg) moved in h seconds from volume 1 to volume 2 through area a,
 // limited to kLimit of the equalising mass m_eq (> 0 when p1 > p2).
+// Pressure differences below kDeadBandPa (1 Pa = 0.001 kPa) carry no flow:
+// a charged, released valve then costs no orifice evaluation per step.
+constexpr double kDeadBandPa = 1.0;
+
 double transfer(double p1, double p2, double a, double t, double h, double m_eq) {
-  if (!(a > 0.0) || p1 <= p2) return 0.0;
+  if (!(a > 0.0) || p1 - p2 < kDeadBandPa) return 0.0;
   const double m = orifice_mass_flow_kg_s(p1, p2, a, t) * h;
   return std::min(m, kLimit * m_eq);
 }
