@@ -270,6 +270,12 @@ TEST(Reconstruction, MatchesTheGeneratingModel) {
   EXPECT_LE(r.max_compressive.coupler, 41);
   EXPECT_NEAR(r.sim_running_time_s, s.passage.running_time_s, 5.0);
   EXPECT_DOUBLE_EQ(r.f_cmax_kn, std::max(r.max_tensile.force_kn, -r.max_compressive.force_kn));
+  // A normal passage stays within the gears' capacity, and the scene's JSON says so.
+  EXPECT_FALSE(r.gear_capacity.exceeded());
+  const nlohmann::json gj = nlohmann::json(r)["gear_capacity"];
+  EXPECT_FALSE(gj["exceeded"].get<bool>());
+  EXPECT_EQ(gj["coupler_limit_kN"].get<double>(), 2250.0);
+  EXPECT_TRUE(gj["connections"].empty());
 }
 
 // A simulated train slower than the recorded one (here: reconstructed with
