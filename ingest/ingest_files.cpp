@@ -20,6 +20,7 @@
 #include "ingest/encoding.h"
 #include "ingest/huge_pages.h"
 #include "service/store/sha256.h"
+#include "service/store/trip_identity.h"
 
 namespace ltd::ingest {
 namespace {
@@ -86,11 +87,14 @@ void extra_json(std::string& out,
   out.clear();
   out.push_back('{');
   for (std::size_t i = 0; i < extra.size(); ++i) {
-    bool seen = false;
-    for (std::size_t j = 0; j < i && !seen; ++j) seen = extra[j].first == extra[i].first;
-    if (seen) continue;
+    int before = 0;
+    for (std::size_t j = 0; j < i; ++j) before += extra[j].first == extra[i].first;
     if (out.size() > 1) out.push_back(',');
-    append_json_string(out, extra[i].first);
+    if (before == 0) {
+      append_json_string(out, extra[i].first);
+    } else {
+      append_json_string(out, std::string(extra[i].first) + "#" + std::to_string(before + 1));
+    }
     out.push_back(':');
     append_json_string(out, extra[i].second);
   }
@@ -131,7 +135,9 @@ struct Existing {
 std::optional<Existing> find_file(store::Connection& db, const std::string& sha) {
   store::Statement st = db.prepare(
       "SELECT f.id, t.id, coalesce(t.row_count, 0) FROM files f "
-      "LEFT JOIN trips t ON t.file_id = f.id WHERE f.sha256 = ?1 ORDER BY t.id LIMIT 1");
+      "LEFT JOIN file_copies c ON c.file_id = f.id "
+      "LEFT JOIN trips t ON t.id = coalesce(c.trip_id, "
+      "(SELECT min(id) FROM trips WHERE file_id = f.id)) WHERE f.sha256 = ?1");
   st.bind(1, sha);
   if (!st.step()) return std::nullopt;
   return Existing{st.int64(0), st.opt_int64(1), st.int64(2)};
@@ -264,7 +270,51 @@ struct KmUnitRedo {
 // The file is another copy of a stored trip (docs/store.md "Trip identity"): the
 // caller rolls back and reports it as a duplicate of that trip.
 struct SameTrip {
-  std::int64_t trip_id, file_id, rows;
+  std::int64_t trip_id = 0, file_id = 0, rows = 0;
+  std::string rule;  // "content" | "same-trip" (file_copies.rule)
+};
+
+// The facts of a files row (the parsed file's, or a copy's).
+struct FileFacts {
+  std::string encoding;
+  char separator = ',';
+  std::string km_unit;
+  std::vector<std::string> columns;
+};
+
+// Inserts the files row; returns its id. A CHECK refusal is the file's fault.
+std::int64_t insert_file_row(store::Connection& db, const std::string& sha,
+                             const std::string& name, std::int64_t size, const FileFacts& f) {
+  try {
+    store::Statement st = db.prepare(kInsertFile);
+    st.bind(1, sha).bind(2, stored_file_name(name)).bind(3, size).bind(4, f.encoding);
+    st.bind(5, f.separator ? std::string_view(&f.separator, 1) : std::string_view(""))
+        .bind(6, f.km_unit)
+        .bind(7, columns_json(f.columns));
+    st.run();
+  } catch (const store::SqliteError& e) {
+    if (!is_constraint(e)) throw;
+    throw ParseError(name, 1, 1, "", std::string("store refused file facts: ") + e.what());
+  }
+  return db.last_insert_rowid();
+}
+
+// The stored trip whose canonical content hash is `content_sha256`, if any.
+std::optional<SameTrip> stored_same_content(store::Connection& db,
+                                            const std::string& content_sha256) {
+  store::Statement st = db.prepare(
+      "SELECT t.id, t.file_id, t.row_count FROM trip_contents c JOIN trips t ON t.id = c.trip_id "
+      "WHERE c.sha256 = ?1 ORDER BY t.id LIMIT 1");
+  st.bind(1, content_sha256);
+  if (!st.step()) return std::nullopt;
+  return SameTrip{st.int64(0), st.int64(1), st.int64(2), "content"};
+}
+
+// Thrown by StoreSink::end when the parsed file is a copy of a stored trip: the
+// caller rolls the parse back and stores the file as a copy (store_copy).
+struct Copy {
+  SameTrip same;
+  FileFacts facts;
 };
 
 // Only across formats (a binary record against a text export, either way round): two
@@ -283,7 +333,7 @@ std::optional<SameTrip> stored_same_trip(store::Connection& db, std::int64_t sta
   st.bind(4, h.train_number).bind(5, h.driver_id).bind(6, h.loco_number);
   st.bind(7, binary ? 1 : 0);
   if (!st.step()) return std::nullopt;
-  return SameTrip{st.int64(0), st.int64(1), st.int64(2)};
+  return SameTrip{st.int64(0), st.int64(1), st.int64(2), "same-trip"};
 }
 
 // Streams parsed rows into the store inside the caller's transaction:
@@ -359,6 +409,7 @@ class StoreSink final : public RowSink {
       }
       s.v.km_post = km_post_metres(*v.km_post, km_unit_);
     }
+    hash_slot(s);
     if (++fill_ == chunk_) flush_chunk();
   }
 
@@ -367,23 +418,16 @@ class StoreSink final : public RowSink {
     fill_ = 0;
     if (rows_ == 0) throw ParseError(name_, 1, 1, "", "file has no record rows");
     if (guessed_ && km_unit_ != f.km_unit) throw KmUnitRedo{f.km_unit};
-    if (auto same = stored_same_trip(db_, start_ms_, end_ms_, f.header, f.encoding == "lkj-binary"))
-      throw *same;
-    try {
-      store::Statement st = db_.prepare(kInsertFile);
-      st.bind(1, sha_).bind(2, stored_file_name(name_)).bind(3, size_).bind(4, f.encoding);
-      st.bind(5, f.separator ? std::string_view(&f.separator, 1) : std::string_view(""))
-          .bind(6, f.km_unit)
-          .bind(7, columns_json(f.columns));
-      st.run();
-    } catch (const store::SqliteError& e) {
-      if (!is_constraint(e)) throw;
-      throw ParseError(name_, 1, 1, "", std::string("store refused file facts: ") + e.what());
-    }
-    file_id_ = db_.last_insert_rowid();
+    const TripHeader& h = f.header;
+    hash_header(h);
+    const std::string content = hash_.finish_hex();
+    const FileFacts facts{f.encoding, f.separator, f.km_unit, f.columns};
+    auto same = stored_same_content(db_, content);
+    if (!same) same = stored_same_trip(db_, start_ms_, end_ms_, h, f.encoding == "lkj-binary");
+    if (same) throw Copy{*same, facts};
+    file_id_ = insert_file_row(db_, sha_, name_, size_, facts);
     warnings_ = f.warnings;
     warning_count_ = f.warning_count;
-    const TripHeader& h = f.header;
     try {
       store::Statement st = db_.prepare(kInsertTrip);
       st.bind(1, trip_id_).bind(2, file_id_).bind(3, h.train_number).bind(4, h.driver_id);
@@ -408,6 +452,9 @@ class StoreSink final : public RowSink {
       if (!is_constraint(e)) throw;
       throw ParseError(name_, 1, 1, "", std::string("store refused trip header: ") + e.what());
     }
+    store::Statement ct = db_.prepare("INSERT INTO trip_contents (trip_id, sha256) VALUES (?1, ?2)");
+    ct.bind(1, trip_id_).bind(2, content);
+    ct.run();
     // What foreign_keys would have checked: every record written references
     // trip_id_, the trip references file_id_. Both rows must now exist.
     store::Statement fk = db_.prepare(
@@ -512,6 +559,77 @@ class StoreSink final : public RowSink {
     if (rc != SQLITE_OK) throw store::SqliteError("bind record", rc);
   }
 
+  // The slot's values into the canonical content hash, exactly as bind_slot binds
+  // them (empty text = NULL; kRecordFields order, service/store/trip_identity.h).
+  void hash_slot(const Slot& s) {
+    const RowView& r = s.v;
+    store::TripContentHash& h = hash_;
+    auto text = [&](std::string_view t) { t.empty() ? h.null() : h.text(t); };
+    auto oint = [&](const auto& x) {
+      if (x)
+        h.integer(static_cast<std::int64_t>(*x));
+      else
+        h.null();
+    };
+    h.record();
+    oint(r.seq);
+    h.integer(r.time_ms);
+    h.text(r.event_name);
+    oint(r.event_code);
+    text(r.route_id);
+    h.real(r.km_post);
+    h.real(r.distance_m);
+    text(r.signal_id);
+    text(r.signal_type);
+    text(r.cab_signal);
+    h.real(r.speed_kmh);
+    h.real(r.limit_kmh);
+    text(r.handle_state);
+    oint(r.neutral);
+    oint(r.direction);
+    if (r.mode)
+      h.text(mode_text(*r.mode));
+    else
+      h.null();
+    h.real(r.handle_level);
+    h.real(r.pipe_kpa);
+    h.real(r.cylinder_kpa);
+    h.real(r.eq_res_kpa);
+    h.real(r.eq_res2_kpa);
+    h.real(r.rpm_current);
+    text(r.other);
+    if (s.has_extra)
+      h.text(s.extra);
+    else
+      h.null();
+  }
+
+  // The header as kInsertTrip binds it (kHeaderFields order).
+  void hash_header(const TripHeader& t) {
+    store::TripContentHash& h = hash_;
+    auto text = [&](const std::optional<std::string>& v) { v ? h.text(*v) : h.null(); };
+    auto oint = [&](const std::optional<int>& v) {
+      if (v)
+        h.integer(static_cast<std::int64_t>(*v));
+      else
+        h.null();
+    };
+    h.header();
+    for (const auto* v : {&t.train_number, &t.driver_id, &t.driver_name, &t.co_driver_id,
+                          &t.loco_type, &t.loco_number, &t.route, &t.service_kind, &t.loco_role,
+                          &t.device, &t.depot, &t.start_station, &t.end_station, &t.start_date})
+      text(*v);
+    h.real(t.gross_t);
+    oint(t.cars);
+    h.real(t.length_units);
+    h.real(t.payload_t);
+    oint(t.loaded_cars);
+    oint(t.empty_cars);
+    oint(t.passenger_cars);
+    h.real(t.pipe_standard_kpa);
+    text(t.formation);
+  }
+
   void insert_one(const Slot& s) {
     try {
       bind_slot(one_->handle(), 0, s);
@@ -564,6 +682,7 @@ class StoreSink final : public RowSink {
   std::vector<Slot> slots_ = std::vector<Slot>(chunk_);
   std::size_t fill_ = 0;
   double insert_s_ = 0;
+  store::TripContentHash hash_;
 };
 
 std::optional<Existing> duplicate_of(store::Connection& db, const std::string& sha,
@@ -584,6 +703,7 @@ std::optional<Existing> duplicate_of(store::Connection& db, const std::string& s
 IngestResult same_trip_result(const std::string& name, const std::string& sha,
                               const SameTrip& same, const std::string& format) {
   IngestResult r;
+  r.copy_rule = same.rule;
   r.path = name;
   r.sha256 = sha;
   r.status = IngestStatus::kDuplicate;
@@ -593,6 +713,32 @@ IngestResult same_trip_result(const std::string& name, const std::string& sha,
   r.rows = same.rows;
   r.format = format;
   return r;
+}
+
+// A file that is a copy of a stored trip (docs/store.md "Trip identity"), after its
+// parse was rolled back: its files row and its file_copies row, in one transaction.
+// Nothing of its records is kept twice; ingesting the same bytes again is a
+// duplicate of this file.
+IngestResult store_copy(store::Connection& db, const std::string& name, const std::string& sha,
+                        std::int64_t size, const Copy& c, const std::string& format) {
+  store::Transaction tx(db);
+  IngestResult again;
+  if (duplicate_of(db, sha, name, &again)) {  // another process stored these bytes meanwhile
+    again.format = format;
+    return again;
+  }
+  const std::int64_t file_id = insert_file_row(db, sha, name, size, c.facts);
+  store::Statement st = db.prepare(
+      "INSERT INTO file_copies (file_id, trip_id, rule, name_hex) VALUES (?1, ?2, ?3, ?4)");
+  st.bind(1, file_id).bind(2, c.same.trip_id).bind(3, c.same.rule);
+  const std::string raw_name = base_name(name);
+  if (find_invalid_utf8(raw_name) != std::string_view::npos)
+    st.bind(4, hex_of(raw_name));
+  else
+    st.bind_null(4);
+  st.run();
+  tx.commit();
+  return same_trip_result(name, sha, c.same, format);
 }
 
 }  // namespace
@@ -614,7 +760,7 @@ const IngestTimings& last_ingest_timings() { return g_timings; }
 IngestResult store_parsed(store::Store& store, const ParsedFile& f, const std::string& name,
                           const std::string& sha, std::int64_t size) {
   store::Connection& db = store.db();
-  ForeignKeysOff fk_off(db);  // outlives the transaction
+  std::optional<ForeignKeysOff> fk_off(std::in_place, db);  // outlives the transaction
   store::Transaction tx(db);
   IngestResult r;
   // Re-check under the write lock: another process may have ingested it.
@@ -657,10 +803,16 @@ IngestResult store_parsed(store::Store& store, const ParsedFile& f, const std::s
     v.stable = true;  // `f` outlives the sink
     sink.row(v);
   }
+  std::optional<Copy> copy;
   try {
     sink.end(f);
-  } catch (const SameTrip& same) {
-    return same_trip_result(name, sha, same, r.format);  // rolled back
+  } catch (const Copy& c) {
+    copy = c;
+  }
+  if (copy) {
+    tx.rollback();
+    fk_off.reset();
+    return store_copy(db, name, sha, size, *copy, r.format);
   }
   tx.commit();
   IngestResult done = sink.result();
@@ -717,8 +869,9 @@ IngestResult ingest_bytes(store::Store& store, std::string_view bytes, const std
       done.format = r.format;
       done.binary = r.binary;
       return done;
-    } catch (const SameTrip& same) {
-      IngestResult dup = same_trip_result(name, r.sha256, same, r.format);
+    } catch (const Copy& c) {  // rolled back
+      IngestResult dup = store_copy(db, name, r.sha256, static_cast<std::int64_t>(bytes.size()),
+                                    c, r.format);
       dup.binary = r.binary;
       return dup;
     } catch (const KmUnitRedo& redo) {

@@ -38,6 +38,9 @@ struct IngestResult {
   // duplicate: "file" (same bytes as an ingested file) or "trip" (another file of
   // the same trip, docs/store.md "Trip identity"; trip_id / file_id are that trip's).
   std::string duplicate_of;
+  // duplicate_of "trip": why it is that trip, "content" (the same canonical header
+  // and records) or "same-trip" (a binary record and a text export of one journey).
+  std::string copy_rule;
   std::string format = "text";        // "text" | "lkj-binary" (by content, not by name)
   std::optional<BinaryStats> binary;  // lkj-binary: records, silent and unknown records
   // Ingested: what was accepted but not understood (first kMaxWarnings of

@@ -21,6 +21,14 @@ struct Opts {
 };
 
 int run(const Opts& o) {
+// "\tduplicate of trip N (same bytes | same content | same trip)".
+std::string duplicate_note(const ltd::ingest::IngestResult& r) {
+  const std::string why = r.duplicate_of == "file"    ? "same bytes"
+                          : r.copy_rule == "content" ? "same content"
+                                                     : "same trip";
+  return "\tduplicate of trip " + std::to_string(r.trip_id.value_or(0)) + " (" + why + ")";
+}
+
   using namespace ltd::ingest;
   std::vector<std::filesystem::path> files = expand_inputs(o.paths);
   ltd::store::Store store(o.db);
@@ -71,7 +79,12 @@ int run(const Opts& o) {
       f["warnings"].push_back(
           {{"line", w.line}, {"column", w.column}, {"field", w.field}, {"message", w.message}});
     f["format"] = r.format;
-    if (!r.duplicate_of.empty()) f["duplicate_of"] = r.duplicate_of;
+    if (!r.duplicate_of.empty()) {
+      f["duplicate_of"] = r.duplicate_of;
+      // The trip this file is a copy of (docs/store.md "Trip identity"), and why.
+      f["duplicate_of_trip"] = r.trip_id ? nlohmann::json(*r.trip_id) : nlohmann::json(nullptr);
+      f["duplicate_rule"] = r.duplicate_of == "file" ? std::string("bytes") : r.copy_rule;
+    }
     std::string binary_note;
     if (r.binary && r.status != IngestStatus::kRejected) {
       const BinaryStats& b = *r.binary;
@@ -95,9 +108,7 @@ int run(const Opts& o) {
       std::cout << to_string(r.status) << "\t" << r.path << "\ttrip " << r.trip_id.value_or(0)
                 << "\t" << r.rows << " rows"
                 << (r.warning_count ? "\t" + std::to_string(r.warning_count) + " warnings" : "")
-                << (r.duplicate_of == "trip" ? "\tsame trip as trip " +
-                                                   std::to_string(r.trip_id.value_or(0))
-                                             : std::string())
+                << (r.status == IngestStatus::kDuplicate ? duplicate_note(r) : std::string())
                 << binary_note << "\n";
   }
   if (o.json) {
@@ -144,8 +155,10 @@ ltd::cli::Command reg{
       app.footer(
           "Each file is one transaction: a rejected file (reported file:line:column: reason on "
           "stderr) writes nothing and the others go on. Re-ingesting identical content is a "
-          "no-op reported as duplicate; so is another file of a stored trip (a binary record and "
-          "its text export: same start, end, train, driver). Binary records (magic B0 F0) are "
+          "no-op reported as duplicate; another file of a stored trip is kept as a file but "
+          "reported as a duplicate of that trip: the same header facts and records whatever the "
+          "encoding, line endings, BOM or format, or a binary record and its text export (same "
+          "start, end, train, driver). Binary records (magic B0 F0) are "
           "decoded whatever their name. Exit 0 all stored, 1 some rejected, 3 store failure.");
       return [o]() { return run(*o); };
     }};

@@ -82,6 +82,15 @@ int run(const Opts& o) {
                      {"end", clock_text(t.end_ms)},
                      {"row_count", t.row_count},
                      {"facts", nlohmann::json::parse(t.facts_json)}});
+      nlohmann::json copies = nlohmann::json::array();
+      for (const auto& c : t.copies)
+        copies.push_back({{"file_id", c.file_id},
+                          {"file_name", c.file_name},
+                          {"file_sha256", c.file_sha256},
+                          {"rule", c.rule}});
+      arr.back()["copies"] = copies;
+      arr.back()["duplicate_of"] =
+          t.duplicate_of ? nlohmann::json(*t.duplicate_of) : nlohmann::json(nullptr);
       const auto q = quarantine.find(t.id);
       arr.back()["quarantine"] = q == quarantine.end()
                                      ? nlohmann::json(nullptr)
@@ -111,6 +120,14 @@ int run(const Opts& o) {
                 t.file_name.c_str());
   }
   std::printf("%zu trips\n", trips.size());
+  for (const auto& t : trips) {
+    for (const auto& c : t.copies)
+      std::printf("trip %lld also in %s (%s)\n", static_cast<long long>(t.id), c.file_name.c_str(),
+                  c.rule == "content" ? "same content" : "same trip");
+    if (t.duplicate_of)
+      std::printf("trip %lld repeats trip %lld (stored before content identity; not scored)\n",
+                  static_cast<long long>(t.id), static_cast<long long>(*t.duplicate_of));
+  }
   for (const auto& [id, q] : quarantine)
     std::printf("trip %lld quarantined (not scored): %s\n", static_cast<long long>(id), q.reasons.c_str());
   if (!quarantine.empty()) std::printf("%zu quarantined (not scored)\n", quarantine.size());

@@ -435,10 +435,12 @@ bool scores_stale(Connection& db) {
   Statement st = db.prepare(
       "SELECT (SELECT max(id) FROM analysis_runs WHERE status = 'complete'), "
       "(SELECT last_run_id FROM score_refreshes ORDER BY id DESC LIMIT 1), "
-      "(SELECT count(*) FROM score_refreshes)");
+      "(SELECT count(*) FROM score_refreshes), "
+      // A trip found to repeat an earlier one (migration 0010) leaves the cohorts.
+      "EXISTS (SELECT 1 FROM current_scores WHERE trip_id IN (SELECT trip_id FROM duplicate_trips))");
   st.step();
   if (st.is_null(0)) return false;  // nothing analysed yet
-  if (st.int64(2) == 0 || st.is_null(1)) return true;
+  if (st.int64(2) == 0 || st.is_null(1) || st.int64(3) != 0) return true;
   return st.int64(1) < st.int64(0);
 }
 
@@ -482,7 +484,8 @@ RefreshResult refresh_scores(Connection& db, const std::vector<analysis::ScorePr
   {
     Statement st = db.prepare(
         "SELECT run_id, trip_id, scene_id, train_class, driver_id, f_cmax_kn, w_t_kwh, t_r_s, "
-        "t_plan_s, omega_m FROM current_scene_results ORDER BY trip_id, scene_id");
+        "t_plan_s, omega_m FROM current_scene_results "
+        "WHERE trip_id NOT IN (SELECT trip_id FROM duplicate_trips) ORDER BY trip_id, scene_id");
     auto real_or_nan = [&](int c) { return st.is_null(c) ? analysis::kNaN : st.real(c); };
     while (st.step()) {
       analysis::SceneIndicators s;

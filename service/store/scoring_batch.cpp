@@ -159,7 +159,11 @@ std::vector<std::int64_t> trips_to_do(Connection& db, const BatchOptions& o,
       "SELECT t.id FROM trips t WHERE (t.id % ?1) = ?2 "
       "AND (?3 IS NULL OR coalesce(t.start_date, date(t.start_ms / 1000, 'unixepoch')) >= ?3) "
       "AND NOT EXISTS (SELECT 1 FROM trip_analyses ta WHERE ta.trip_id = t.id "
-      "AND ta.run_id = ?5) ";
+      "AND ta.run_id = ?5) "
+      // A trip that repeats an earlier trip's content (stored before schema 0010,
+      // docs/store.md "Trip identity") is not analysed again.
+      "AND NOT EXISTS (SELECT 1 FROM trip_contents c JOIN trip_contents o ON o.sha256 = c.sha256 "
+      "WHERE c.trip_id = t.id AND o.trip_id < t.id) ";
   if (!o.rebuild)
     sql +=
         "AND NOT EXISTS (SELECT 1 FROM trip_analyses ta JOIN analysis_runs r ON r.id = ta.run_id "

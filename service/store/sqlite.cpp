@@ -142,5 +142,10 @@ void Transaction::commit() {
   c_.exec("COMMIT");
   done_ = true;
 }
+void Transaction::rollback() {
+  if (done_) return;
+  done_ = true;
+  c_.exec("ROLLBACK");
+}
 
 }  // namespace ltd::store

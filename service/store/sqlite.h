@@ -93,6 +93,7 @@ class Transaction {
   explicit Transaction(Connection& c);
   ~Transaction();
   void commit();
+  void rollback();  // now, instead of at destruction
 
  private:
   Connection& c_;

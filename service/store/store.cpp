@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "embedded.h"
+#include "service/store/trip_identity.h"
 
 namespace ltd::store {
 namespace {
@@ -23,10 +24,14 @@ std::vector<Migration> load_migrations() {
   }
   std::sort(out.begin(), out.end(),
             [](const Migration& a, const Migration& b) { return a.version < b.version; });
+  // Numbers are handed out per line of work (docs/store.md "Opening, migrations"),
+  // so a branch may lack a number another branch holds: increasing from 1, no
+  // duplicates; a gap is allowed.
   for (std::size_t i = 0; i < out.size(); ++i) {
-    if (out[i].version != static_cast<int>(i) + 1)
-      throw std::logic_error("embedded migrations must be numbered 1..n without gaps; found " +
-                             out[i].path + " at position " + std::to_string(i + 1));
+    const int prev = i == 0 ? 0 : out[i - 1].version;
+    if (i == 0 ? out[i].version != 1 : out[i].version <= prev)
+      throw std::logic_error("embedded migrations must be numbered 1, 2, ... without duplicates; "
+                             "found " + out[i].path + " at position " + std::to_string(i + 1));
   }
   return out;
 }
@@ -75,9 +80,14 @@ Store::Store(const std::string& path, Mode mode) : path_(path), db_(open_connect
   db_.exec("PRAGMA synchronous=NORMAL");
   // Truncate the WAL back to 64 MiB after checkpoints of big ingests.
   db_.exec("PRAGMA journal_size_limit=67108864");
+  // Migration 0010 hashes the trips stored before it (trip identity by content).
+  register_trip_identity_sql(db_);
   int have = user_version(db_);
   check_not_newer(have, path_);
+  int prev = 0;  // the version the store must be at before `m`
   for (const Migration& m : migrations()) {
+    const int before = prev;
+    prev = m.version;
     if (m.version <= have) continue;
     Transaction tx(db_);
     // Another process may have migrated between our read and BEGIN IMMEDIATE.
@@ -87,7 +97,7 @@ Store::Store(const std::string& path, Mode mode) : path_(path), db_(open_connect
       have = now;
       continue;
     }
-    if (now != m.version - 1)
+    if (now != before)
       throw StoreError(path_ + ": schema version " + std::to_string(now) +
                        " cannot take migration " + m.path);
     try {

@@ -7,7 +7,8 @@ std::vector<TripSummary> list_trips(Connection& db) {
       "SELECT t.id, t.file_id, f.name, f.sha256, t.train_number, t.driver_id, t.driver_name, "
       "t.co_driver_id, t.loco_type, t.loco_number, t.route, t.service_kind, t.loco_role, "
       "t.start_date, t.gross_t, t.length_units, t.payload_t, t.pipe_standard_kpa, t.cars, "
-      "t.start_ms, t.end_ms, t.row_count, t.facts "
+      "t.start_ms, t.end_ms, t.row_count, t.facts, "
+      "(SELECT d.duplicate_of FROM duplicate_trips d WHERE d.trip_id = t.id) "
       "FROM trips t JOIN files f ON f.id = t.file_id ORDER BY t.id");
   std::vector<TripSummary> out;
   while (st.step()) {
@@ -35,7 +36,18 @@ std::vector<TripSummary> list_trips(Connection& db) {
     t.end_ms = st.int64(20);
     t.row_count = st.int64(21);
     t.facts_json = st.text(22);
+    t.duplicate_of = st.opt_int64(23);
     out.push_back(std::move(t));
+  }
+  Statement c = db.prepare(
+      "SELECT c.trip_id, f.id, f.name, f.sha256, c.rule FROM file_copies c "
+      "JOIN files f ON f.id = c.file_id ORDER BY c.trip_id, f.id");
+  std::size_t i = 0;  // both in trip id order
+  while (c.step()) {
+    const std::int64_t trip = c.int64(0);
+    while (i < out.size() && out[i].id < trip) ++i;
+    if (i == out.size() || out[i].id != trip) continue;
+    out[i].copies.push_back({c.int64(1), c.text(2), c.text(3), c.text(4)});
   }
   return out;
 }

@@ -18,6 +18,15 @@ struct TripSummary {
   std::optional<std::int64_t> cars;
   std::int64_t start_ms = 0, end_ms = 0, row_count = 0;
   std::string facts_json;  // [[key, value], ...] as stored
+  // Other files of this trip (docs/store.md "Trip identity"): file_copies rows.
+  struct Copy {
+    std::int64_t file_id = 0;
+    std::string file_name, file_sha256, rule;  // rule: content | same-trip
+  };
+  std::vector<Copy> copies;
+  // Stored before schema 0010 as a trip of its own though its content repeats
+  // this earlier trip's (view duplicate_trips): not analysed or scored.
+  std::optional<std::int64_t> duplicate_of;
 };
 
 // All trips ordered by id.

@@ -497,9 +497,14 @@ TEST(BinaryRecord, IngestStoresTheSampleAndFindsItsCsvAsTheSameTrip) {
     auto b = ltd::ingest::ingest_file(s, second);
     EXPECT_EQ(b.status, IngestStatus::kDuplicate) << b.error;
     EXPECT_EQ(b.duplicate_of, "trip");
+    EXPECT_EQ(b.copy_rule, "same-trip");
     EXPECT_EQ(b.trip_id, a.trip_id);
     EXPECT_EQ(testutil::count(s.db(), "trips"), 1);
-    EXPECT_EQ(testutil::count(s.db(), "files"), 1);
+    // The second file is kept as a file event, a copy of the trip; no second records.
+    EXPECT_EQ(testutil::count(s.db(), "files"), 2);
+    EXPECT_EQ(testutil::count(s.db(), "records"), a.rows);
+    EXPECT_EQ(testutil::dump(s.db(), "SELECT file_id, trip_id, rule FROM file_copies"),
+              "2|" + std::to_string(*a.trip_id) + "|same-trip\n");
     const auto& bin = binary_first ? a : b;
     EXPECT_EQ(bin.format, "lkj-binary");
     ASSERT_TRUE(bin.binary.has_value());
@@ -507,7 +512,7 @@ TEST(BinaryRecord, IngestStoresTheSampleAndFindsItsCsvAsTheSameTrip) {
     if (binary_first) {
       EXPECT_EQ(a.rows, 1905);
       EXPECT_EQ(testutil::dump(s.db(), "SELECT encoding, separator, km_unit FROM files"),
-                "lkj-binary||m\n");
+                "lkj-binary||m\nutf-8|,|m\n");
       EXPECT_EQ(testutil::dump(s.db(),
                                "SELECT train_number, driver_id, route, gross_t, payload_t, cars, "
                                "length_units, start_date, row_count FROM trips"),
@@ -546,17 +551,21 @@ TEST(BinaryRecord, CliMixedDirectoryStoresTwoTripsAndReportsOneDuplicate) {
     Store s(db);
     EXPECT_EQ(testutil::count(s.db(), "trips"), 2);
   }
-  // A second run changes nothing: everything is a duplicate (the CSV again of the trip).
+  // A second run changes nothing: every file is a byte duplicate now (the CSV was
+  // kept as a copy of the binary's trip).
   const std::string before = testutil::store_bytes_hash(db);
   auto t = testutil::run({LTDSCORE_BIN, "ingest", in.string(), "--db", db, "-q"});
   ASSERT_EQ(t.exit_code, 0) << t.err;
-  EXPECT_NE(t.out.find("0 ingested, 3 duplicate (1 same trip)"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("0 ingested, 3 duplicate (0 same trip)"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("download_b.csv\ttrip 1\t1905 rows\tduplicate of trip 1 (same bytes)"),
+            std::string::npos)
+      << t.out;
   EXPECT_EQ(testutil::store_bytes_hash(db), before);
   // The text report of a fresh store.
   auto u = testutil::run({LTDSCORE_BIN, "ingest", in.string(), "--db", dir.file("t.db"), "-q"});
   ASSERT_EQ(u.exit_code, 0) << u.err;
   EXPECT_NE(u.out.find("2 ingested, 1 duplicate (1 same trip)"), std::string::npos) << u.out;
-  EXPECT_NE(u.out.find("download_b.csv\ttrip 1\t1905 rows\tsame trip as trip 1"),
+  EXPECT_NE(u.out.find("download_b.csv\ttrip 1\t1905 rows\tduplicate of trip 1 (same trip)"),
             std::string::npos)
       << u.out;
   EXPECT_NE(u.out.find("binary: 2956 records"), std::string::npos) << u.out;

@@ -73,18 +73,30 @@ TEST(ParserLayouts, EveryFormParsesTheSame) {
 TEST(ParserLayouts, EveryFormStoresTheSameTrip) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::path(LTD_SOURCE_DIR) / "tests/fixtures/lkj";
-  store::Store s(":memory:");
   for (const char* layout : kLayouts) {
     SCOPED_TRACE(layout);
+    // Each form alone, in a store of its own, stores the same trip...
     std::vector<std::string> contents;
     for (const std::string suffix : {".csv", "_gbk.txt", ".xls"}) {
-      const IngestResult r = ingest_file(s, dir / (layout + suffix));
+      store::Store own(":memory:");
+      const IngestResult r = ingest_file(own, dir / (layout + suffix));
       ASSERT_EQ(r.status, IngestStatus::kIngested) << suffix << ": " << r.error;
-      contents.push_back(testutil::trip_content(s.db(), *r.trip_id));
+      contents.push_back(testutil::trip_content(own.db(), *r.trip_id));
     }
     ASSERT_GT(contents[0].size(), 1000u);
     EXPECT_EQ(contents[1], contents[0]) << "GBK text differs from the CSV";
     EXPECT_EQ(contents[2], contents[0]) << ".xls differs from the CSV";
+    // ... so in one store the second and third forms are that trip again
+    // (docs/store.md "Trip identity").
+    store::Store s(":memory:");
+    const IngestResult first = ingest_file(s, dir / (std::string(layout) + ".csv"));
+    ASSERT_EQ(first.status, IngestStatus::kIngested) << first.error;
+    for (const std::string suffix : {"_gbk.txt", ".xls"}) {
+      const IngestResult r = ingest_file(s, dir / (layout + suffix));
+      EXPECT_EQ(r.status, IngestStatus::kDuplicate) << suffix << ": " << r.error;
+      EXPECT_EQ(r.trip_id, first.trip_id) << suffix;
+    }
+    EXPECT_EQ(testutil::count(s.db(), "trips"), 1);
   }
 }
 

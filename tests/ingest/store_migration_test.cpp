@@ -13,7 +13,10 @@ using store::Store;
 TEST(StoreMigrations, EmbeddedAndNumberedFromOne) {
   const auto& m = store::migrations();
   ASSERT_FALSE(m.empty());
-  for (std::size_t i = 0; i < m.size(); ++i) EXPECT_EQ(m[i].version, static_cast<int>(i) + 1);
+  // Increasing from 1 without duplicates (numbers reserved for other lines of
+  // work may be missing on a branch).
+  EXPECT_EQ(m.front().version, 1);
+  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_GT(m[i].version, m[i - 1].version);
   EXPECT_EQ(m.front().path, "schema/0001_events.sql");
   EXPECT_EQ(store::known_schema_version(), m.back().version);
 }

@@ -26,26 +26,38 @@ const char* kVariants[] = {"trip_utf8.csv", "trip_utf8_bom_block.csv", "trip_gbk
 using testutil::trip_content;
 
 TEST(StorePipeline, FixtureVariantsStoreIdenticalContent) {
-  Store s(":memory:");
+  // Each variant in a store of its own stores the same trip content.
   std::vector<std::string> contents;
   std::set<std::string> encodings;
   for (const char* v : kVariants) {
+    Store s(":memory:");
     auto r = ingest::ingest_file(s, kFixtures / v);
     ASSERT_EQ(r.status, IngestStatus::kIngested) << v << ": " << r.error;
     EXPECT_EQ(r.rows, 55) << v;
     contents.push_back(trip_content(s.db(), *r.trip_id));
     encodings.insert(testutil::dump(s.db(), "SELECT encoding || separator FROM files WHERE id = " +
                                                 std::to_string(*r.file_id)));
+    EXPECT_EQ(testutil::dump(s.db(),
+                             "SELECT count(*) FROM trips WHERE driver_id = '2034' AND "
+                             "gross_t = 20160 AND cars = 210 AND pipe_standard_kpa = 600"),
+              "1\n")
+        << v;
   }
   EXPECT_EQ(encodings.size(), 3u);  // utf-8 ',', utf-8-bom ',', gb18030 tab
   ASSERT_GT(contents[0].size(), 1000u);
   for (std::size_t i = 1; i < contents.size(); ++i)
     EXPECT_EQ(contents[i], contents[0]) << kVariants[i] << " differs from " << kVariants[0];
-  EXPECT_EQ(testutil::count(s.db(), "records"), 4 * 55);
-  EXPECT_EQ(testutil::dump(s.db(),
-                           "SELECT count(*) FROM trips WHERE driver_id = '2034' AND "
-                           "gross_t = 20160 AND cars = 210 AND pipe_standard_kpa = 600"),
-            "4\n");
+  // In one store they are one trip: the other three are copies of the first.
+  Store s(":memory:");
+  for (const char* v : kVariants) {
+    auto r = ingest::ingest_file(s, kFixtures / v);
+    EXPECT_EQ(r.status, v == kVariants[0] ? IngestStatus::kIngested : IngestStatus::kDuplicate)
+        << v << ": " << r.error;
+    EXPECT_EQ(r.trip_id, 1) << v;
+  }
+  EXPECT_EQ(testutil::count(s.db(), "records"), 55);
+  EXPECT_EQ(testutil::count(s.db(), "files"), 4);
+  EXPECT_EQ(testutil::count(s.db(), "file_copies"), 3);
 }
 
 TEST(StorePipeline, StreamedIngestStoresWhatParseLkjParses) {

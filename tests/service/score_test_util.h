@@ -98,12 +98,33 @@ inline std::string bad_formation_variant(const std::string& driver_id) {
   return text;
 }
 
-// Ingests the four fixture encodings (4 trips) and `variants` driver variants.
+// The UTF-8 fixture with another co-driver (副司机 2051 + k): the same driver,
+// the same records, but another trip by content (docs/store.md "Trip identity"),
+// where a test needs several trips of one driver that analyse alike.
+inline std::string codriver_variant(int k) {
+  std::string text = read_file(fixture("trip_utf8.csv"));
+  const std::string co = ",,副司机,,,,,,,,,,,,,,,,2051";
+  auto p = text.find(co);
+  EXPECT_NE(p, std::string::npos);
+  text.replace(p, co.size(), ",,副司机,,,,,,,,,,,,,,,," + std::to_string(2051 + k));
+  return text;
+}
+
+// Ingests four trips of driver 2034 with identical records (the fixture and three
+// co-driver variants; the fixture's encoding variants are copies of one trip, so
+// the other three are reported as duplicates of trip 1) and `variants` driver
+// variants.
 inline void ingest_fixtures(store::Store& s, int variants = 0) {
-  for (const char* f :
-       {"trip_utf8.csv", "trip_utf8_bom_block.csv", "trip_gbk.txt", "trip_split_handle.csv"}) {
+  auto first = ingest::ingest_file(s, fixture("trip_utf8.csv"));
+  ASSERT_EQ(first.status, ingest::IngestStatus::kIngested) << first.error;
+  for (const char* f : {"trip_utf8_bom_block.csv", "trip_gbk.txt", "trip_split_handle.csv"}) {
     auto r = ingest::ingest_file(s, fixture(f));
-    ASSERT_EQ(r.status, ingest::IngestStatus::kIngested) << f << ": " << r.error;
+    ASSERT_EQ(r.status, ingest::IngestStatus::kDuplicate) << f << ": " << r.error;
+    ASSERT_EQ(r.trip_id, first.trip_id) << f;
+  }
+  for (int k = 1; k <= 3; ++k) {
+    auto r = ingest::ingest_bytes(s, codriver_variant(k), "codriver_" + std::to_string(k) + ".csv");
+    ASSERT_EQ(r.status, ingest::IngestStatus::kIngested) << r.error;
   }
   for (int i = 0; i < variants; ++i) {
     const std::string drv = std::to_string(3000 + i);

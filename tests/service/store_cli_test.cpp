@@ -34,8 +34,14 @@ TEST(StoreCli, IngestJsonReportAndExitCodes) {
             0u)
       << j["files"][1]["error"];
   EXPECT_TRUE(j["files"][1]["trip_id"].is_null());
-  EXPECT_EQ(j["files"][2]["status"], "ingested");
-  EXPECT_EQ(j["totals"], json::parse(R"({"ingested":2,"duplicate":0,"duplicate_trip":0,"rejected":1,"rows":110,"warnings":0,"binary":0,"unknown_records":0})"));
+  // The GBK text is the same trip re-encoded: kept as a file, reported as a
+  // duplicate of trip 1 (docs/store.md "Trip identity").
+  EXPECT_EQ(j["files"][2]["status"], "duplicate");
+  EXPECT_EQ(j["files"][2]["duplicate_of"], "trip");
+  EXPECT_EQ(j["files"][2]["duplicate_rule"], "content");
+  EXPECT_EQ(j["files"][2]["duplicate_of_trip"], j["files"][0]["trip_id"]);
+  EXPECT_EQ(j["files"][2]["rows"], 55);
+  EXPECT_EQ(j["totals"], json::parse(R"({"ingested":1,"duplicate":1,"duplicate_trip":1,"rejected":1,"rows":55,"warnings":0,"binary":0,"unknown_records":0})"));
   EXPECT_NE(r.err.find(dir.file("bad.csv") + ":24:14: "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("[3/3]"), std::string::npos) << "progress on stderr: " << r.err;
 
@@ -47,15 +53,21 @@ TEST(StoreCli, IngestJsonReportAndExitCodes) {
   auto trips = run({LTDSCORE_BIN, "trips", "--db", db, "--json"});
   ASSERT_EQ(trips.exit_code, 0) << trips.err;
   json t = json::parse(trips.out)["trips"];
-  ASSERT_EQ(t.size(), 2u);
+  ASSERT_EQ(t.size(), 1u);
   EXPECT_EQ(t[0]["train_number"], "3501");
   EXPECT_EQ(t[0]["driver_id"], "2034");
   EXPECT_EQ(t[0]["row_count"], 55);
   EXPECT_EQ(t[0]["start"], "2016-12-14 08:00:00");
-  EXPECT_EQ(t[1]["file_name"], "trip_gbk.txt");
+  EXPECT_EQ(t[0]["file_name"], "trip_utf8.csv");
+  ASSERT_EQ(t[0]["copies"].size(), 1u);
+  EXPECT_EQ(t[0]["copies"][0]["file_name"], "trip_gbk.txt");
+  EXPECT_EQ(t[0]["copies"][0]["rule"], "content");
+  EXPECT_TRUE(t[0]["duplicate_of"].is_null());
   auto table = run({LTDSCORE_BIN, "trips", "--db", db});
   EXPECT_EQ(table.exit_code, 0);
-  EXPECT_NE(table.out.find("2 trips"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("1 trips"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("trip 1 also in trip_gbk.txt (same content)"), std::string::npos)
+      << table.out;
   EXPECT_NE(table.out.find("王建国"), std::string::npos) << table.out;
 }
 
