@@ -65,3 +65,10 @@ if(LTD_FUZZ)
     target_link_libraries(${n} PRIVATE ltd_ingest)
   endforeach()
 endif()
+
+# Reliability (tests/reliability/): kill -9 at random points of ingest and of the
+# batch, concurrent ingest + batch + API, a full disk (SQLite I/O error loops
+# through a VFS shim; a real tmpfs where mounting is allowed). Bounded: a few
+# minutes on 2 cores.
+ltd_test_suite(ltd_reliability_tests reliability ltd_http ltd_ingest ltd_store ltd_engine
+               PkgConfig::HTTPLIB PROPERTIES TIMEOUT 900)

@@ -40,7 +40,18 @@ std::string duplicate_note(const ltd::ingest::IngestResult& r) {
                n_binary = 0, n_unknown = 0;
   const bool progress = files.size() > 1 && !o.quiet;
   for (std::size_t i = 0; i < files.size(); ++i) {
-    IngestResult r = ingest_file(store, files[i], io);
+    IngestResult r;
+    try {
+      r = ingest_file(store, files[i], io);
+    } catch (const ltd::store::SqliteError& e) {
+      // A store failure (disk full, I/O error) is not the file's fault: say which
+      // file it was and that its transaction was rolled back; the files before it
+      // are stored, the ones after it were not tried.
+      std::cerr << "ltdscore ingest: " << files[i].string() << ": store failure: " << e.what()
+                << "; nothing of it was stored (" << i << " of " << files.size()
+                << " files done, the rest not tried)\n";
+      return ltd::cli::kExitFailure;
+    }
     switch (r.status) {
       case IngestStatus::kIngested:
         ++n_ing;
