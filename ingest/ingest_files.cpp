@@ -81,7 +81,8 @@ std::string pairs_json(const std::vector<std::pair<std::string, std::string>>& p
   return out;
 }
 
-// {"column": "raw text", ...}; first occurrence wins for a repeated name.
+// {"column": "raw text", ...}. A name repeated in the header keeps every column:
+// the k-th column of one name is stored under "name#k" (k >= 2; docs/store.md).
 void extra_json(std::string& out,
                 std::span<const std::pair<std::string_view, std::string_view>> extra) {
   out.clear();
@@ -898,15 +899,39 @@ IngestResult ingest_file(store::Store& store, const std::filesystem::path& path,
   };
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) return rejected("is a directory");
-  const int fd = ::open(name.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; only regular files are
+  // read (a FIFO, a device such as /dev/zero or a socket is refused as such).
+  const int fd = ::open(name.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) return rejected(std::strerror(errno));
+  struct stat sb{};
+  if (::fstat(fd, &sb) != 0) {
+    const int err = errno;
+    ::close(fd);
+    return rejected(std::strerror(err));
+  }
+  if (!S_ISREG(sb.st_mode)) {
+    ::close(fd);
+    const char* kind = S_ISFIFO(sb.st_mode)   ? "a FIFO"
+                       : S_ISCHR(sb.st_mode)  ? "a character device"
+                       : S_ISBLK(sb.st_mode)  ? "a block device"
+                       : S_ISSOCK(sb.st_mode) ? "a socket"
+                                              : "not a regular file";
+    return rejected(std::string("not a regular file (") + kind + "); only regular files are ingested");
+  }
+  const std::uint64_t limit = options.max_file_bytes;
+  auto too_big = [&](std::uint64_t n) {
+    return rejected("file is " + std::to_string(n) + " bytes, more than the limit of " +
+                    std::to_string(limit) + " bytes (ingest --max-file-mb); nothing was stored");
+  };
+  if (static_cast<std::uint64_t>(sb.st_size) > limit) {
+    ::close(fd);
+    return too_big(static_cast<std::uint64_t>(sb.st_size));
+  }
   // One read(2) loop straight into an uninitialised buffer (no zero fill, no
   // second copy; huge pages where available: 4 KiB faults on a 100 MB export cost
   // more than hashing it); grows when the file turns out bigger than fstat said.
-  struct stat sb{};
-  std::size_t cap = ::fstat(fd, &sb) == 0 && sb.st_size > 0
-                        ? static_cast<std::size_t>(sb.st_size) + 1
-                        : std::size_t{1} << 16;
+  std::size_t cap = sb.st_size > 0 ? static_cast<std::size_t>(sb.st_size) + 1
+                                   : std::size_t{1} << 16;
   std::unique_ptr<char[]> buf;
   auto allocate = [&](std::size_t n) {
     std::unique_ptr<char[]> b(new char[n]);
@@ -931,6 +956,10 @@ IngestResult ingest_file(store::Store& store, const std::filesystem::path& path,
     }
     if (n == 0) break;
     len += static_cast<std::size_t>(n);
+    if (len > limit) {  // grew while being read
+      ::close(fd);
+      return too_big(len);
+    }
   }
   ::close(fd);
   return ingest_bytes(store, std::string_view(buf.get(), len), name, options);

@@ -22,6 +22,9 @@ namespace ltd::ingest {
 struct IngestOptions {
   std::string encoding = "auto";  // passed to ParseOptions
   std::string km_unit = "auto";
+  // Larger files are rejected unread (a 1 M-row export is ~150 MB; the store's
+  // text values are bound with int sizes). ingest_file only: regular files only.
+  std::uint64_t max_file_bytes = std::uint64_t{1} << 30;
 };
 
 enum class IngestStatus { kIngested, kDuplicate, kRejected };

@@ -18,9 +18,9 @@ struct Opts {
   std::string km_unit = "auto";
   bool json = false;
   bool quiet = false;
+  std::uint64_t max_file_mb = 1024;
 };
 
-int run(const Opts& o) {
 // "\tduplicate of trip N (same bytes | same content | same trip)".
 std::string duplicate_note(const ltd::ingest::IngestResult& r) {
   const std::string why = r.duplicate_of == "file"    ? "same bytes"
@@ -29,12 +29,14 @@ std::string duplicate_note(const ltd::ingest::IngestResult& r) {
   return "\tduplicate of trip " + std::to_string(r.trip_id.value_or(0)) + " (" + why + ")";
 }
 
+int run(const Opts& o) {
   using namespace ltd::ingest;
   std::vector<std::filesystem::path> files = expand_inputs(o.paths);
   ltd::store::Store store(o.db);
   IngestOptions io;
   io.encoding = o.encoding;
   io.km_unit = o.km_unit;
+  io.max_file_bytes = o.max_file_mb << 20;
   nlohmann::json out_files = nlohmann::json::array();
   std::int64_t n_ing = 0, n_dup = 0, n_rej = 0, rows = 0, warnings = 0, n_same_trip = 0,
                n_binary = 0, n_unknown = 0;
@@ -161,6 +163,10 @@ ltd::cli::Command reg{
           ->check(CLI::IsMember({"auto", "utf-8", "gbk", "gb18030"}));
       app.add_option("--km-unit", o->km_unit, "Unit of the 公里标 column")
           ->check(CLI::IsMember({"auto", "m", "km"}));
+      app.add_option("--max-file-mb", o->max_file_mb,
+                     "Larger files are rejected unread (1 .. 16384 MiB)")
+          ->check(CLI::Range(1, 16384))
+          ->capture_default_str();
       app.add_flag("--json", o->json, "JSON report on stdout");
       app.add_flag("-q,--quiet", o->quiet, "No per-file progress on stderr");
       app.footer(
