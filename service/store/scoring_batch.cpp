@@ -26,19 +26,19 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// An exclusive flock() on a lock file next to the store: released by the
-// kernel when the process dies, so a killed batch never blocks the next one.
+// A flock() on a lock file next to the store: released by the kernel when the
+// process dies, so a killed batch never blocks the next one. `busy` is the
+// message when another batch holds it.
 class LockFile {
  public:
-  explicit LockFile(const std::string& path) {
+  LockFile(const std::string& path, bool exclusive, const std::string& busy) {
     fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
     if (fd_ < 0) throw StoreError("cannot open lock file " + path + ": " + std::strerror(errno));
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    if (::flock(fd_, (exclusive ? LOCK_EX : LOCK_SH) | LOCK_NB) != 0) {
       const int err = errno;
       ::close(fd_);
       fd_ = -1;
-      if (err == EWOULDBLOCK)
-        throw StoreError("another `ltdscore score` of this shard is running (lock " + path + ")");
+      if (err == EWOULDBLOCK) throw StoreError(busy + " (lock " + path + ")");
       throw StoreError("cannot lock " + path + ": " + std::strerror(err));
     }
   }
@@ -224,7 +224,18 @@ BatchSummary run_batch(Store& store, const BatchOptions& o) {
   if (o.jobs < 1) throw std::invalid_argument("jobs must be >= 1");
   if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
     throw std::invalid_argument("bad shard");
-  LockFile lock(lock_path(store, o));
+  // The whole-store lock DB.score.lock: an unsharded batch holds it exclusively,
+  // every shard shared, so shards run side by side but never beside an
+  // unsharded batch (both would analyse the same trips). A shard also holds its
+  // own DB.score-I-N.lock exclusively.
+  const bool sharded = o.shard_count > 1;
+  LockFile whole(store.path() + ".score.lock", !sharded,
+                 sharded ? "an unsharded `ltdscore score` is running; a shard cannot run beside it"
+                         : "another `ltdscore score` is running (unsharded or a shard)");
+  std::optional<LockFile> shard_lock;
+  if (sharded)
+    shard_lock.emplace(lock_path(store, o), true,
+                       "another `ltdscore score` of this shard is running");
   Connection& db = store.db();
   BatchSummary s;
   if (o.shard_count > 1)

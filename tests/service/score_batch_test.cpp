@@ -475,5 +475,60 @@ TEST(ScoreBatch, SecondBatchOfTheSameShardIsRefusedWhileOneRuns) {
   EXPECT_EQ(run_batch(f.store, test_batch_options()).trips_done, 4);
 }
 
+// Finding 9: a sharded and an unsharded batch ran at once (their lock files
+// differed) and analysed the same trips twice. A shard holds DB.score.lock
+// shared, an unsharded batch exclusively: each refuses beside the other, while
+// shards still run side by side.
+TEST(ScoreBatch, ShardedAndUnshardedBatchesNeverRunTogether) {
+  Fixture f(0, /*line=*/false);  // the locks are the point, not the analysis
+  const std::string whole = f.db + ".score.lock";
+  auto hold = [](const std::string& path, int how) {
+    const int fd = ::open(path.c_str(), O_CREAT | O_RDWR, 0644);
+    EXPECT_GE(fd, 0);
+    EXPECT_EQ(::flock(fd, how | LOCK_NB), 0);
+    return fd;
+  };
+  auto refusal = [&](const BatchOptions& o) {
+    try {
+      run_batch(f.store, o);
+    } catch (const store::StoreError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(ran)");
+  };
+  BatchOptions shard = test_batch_options();
+  shard.shard_index = 1;
+  shard.shard_count = 2;
+  {  // a shard is running (it holds the whole-store lock shared)
+    const int fd = hold(whole, LOCK_SH);
+    EXPECT_EQ(refusal(test_batch_options()).rfind(
+                  "another `ltdscore score` is running (unsharded or a shard) (lock " + whole, 0),
+              0u);
+    // ... and another shard may run beside it.
+    EXPECT_EQ(refusal(shard), "(ran)");
+    ::close(fd);
+  }
+  {  // an unsharded batch is running
+    const int fd = hold(whole, LOCK_EX);
+    BatchOptions other = shard;
+    other.shard_index = 0;
+    EXPECT_EQ(refusal(other).rfind(
+                  "an unsharded `ltdscore score` is running; a shard cannot run beside it", 0),
+              0u)
+        << refusal(other);
+    ::close(fd);
+  }
+  {  // the same shard twice
+    const int fd = hold(f.db + ".score-1-2.lock", LOCK_EX);
+    BatchOptions again = shard;
+    again.rebuild = true;
+    EXPECT_NE(refusal(again).find("another `ltdscore score` of this shard is running"),
+              std::string::npos);
+    ::close(fd);
+  }
+  EXPECT_EQ(count(f.store.db(), "SELECT count(*) FROM trip_analyses"), 2);  // shard 1/2 once
+  EXPECT_EQ(run_batch(f.store, test_batch_options()).trips_done, 2);        // the other two
+}
+
 }  // namespace
 }  // namespace ltd::score_test
