@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <cstdio>
+#include <functional>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -24,9 +26,66 @@ std::string num(double v) {
   return s.str();
 }
 
+// Import checks beyond the format (docs/line-format.md "Validation"): a km value
+// beyond this is no railway's (the longest lines are a few thousand km).
+constexpr double kMaxAbsKm = 100000.0;
+
+// Refuses a key given twice in one object (nlohmann keeps the last silently),
+// naming it with its path, e.g. grades[2].from_km.
+class DuplicateKeys {
+ public:
+  bool operator()(int, json::parse_event_t ev, json& parsed) {
+    using E = json::parse_event_t;
+    switch (ev) {
+      case E::object_start:
+      case E::array_start:
+        if (!frames_.empty() && !frames_.back().object) ++frames_.back().index;
+        frames_.push_back(Frame{ev == E::object_start, {}, {}, -1});
+        break;
+      case E::object_end:
+      case E::array_end:
+        if (!frames_.empty()) frames_.pop_back();
+        break;
+      case E::key: {
+        Frame& f = frames_.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second && duplicate_.empty()) duplicate_ = path();
+        break;
+      }
+      case E::value:
+        if (!frames_.empty() && !frames_.back().object) ++frames_.back().index;
+        break;
+    }
+    return true;
+  }
+  const std::string& duplicate() const { return duplicate_; }
+
+ private:
+  struct Frame {
+    bool object;
+    std::set<std::string> keys;
+    std::string key;
+    long index;
+  };
+  std::string path() const {
+    std::string p;
+    for (const Frame& f : frames_) {
+      if (f.object)
+        p += (p.empty() ? "" : ".") + f.key;
+      else
+        p += "[" + std::to_string(f.index) + "]";
+    }
+    return p;
+  }
+  std::vector<Frame> frames_;
+  std::string duplicate_;
+};
+
 class Parser {
  public:
-  explicit Parser(std::string source) : source_(std::move(source)) {}
+  // `import`: the checks of a new import (duplicate keys, NUL, control characters,
+  // km range); lines already stored are read back without them.
+  Parser(std::string source, bool import) : source_(std::move(source)), import_(import) {}
 
   [[noreturn]] void fail(const std::string& field, const std::string& reason) const {
     throw LineFormatError(source_, field, reason);
@@ -45,6 +104,10 @@ class Parser {
     if (!it->is_number()) fail(f, "must be a number");
     double v = it->get<double>();
     if (!std::isfinite(v)) fail(f, "must be finite");
+    const bool km = key == "km" || (key.size() > 3 && key.compare(key.size() - 3, 3, "_km") == 0);
+    if (import_ && km && std::abs(v) > kMaxAbsKm)
+      fail(f, "must be within -" + num(kMaxAbsKm) + " .. " + num(kMaxAbsKm) + " km (" + num(v) +
+                  ")");
     return v;
   }
   std::string text(const json& o, const std::string& field, const std::string& key) const {
@@ -52,7 +115,9 @@ class Parser {
     std::string f = field.empty() ? key : field + "." + key;
     if (it == o.end()) fail(f, "missing");
     if (!it->is_string() || it->get<std::string>().empty()) fail(f, "must be a non-empty string");
-    return it->get<std::string>();
+    const std::string v = it->get<std::string>();
+    if (import_) no_control(f, v);
+    return v;
   }
   const json* array(const json& o, const std::string& key, bool required) const {
     auto it = o.find(key);
@@ -114,10 +179,32 @@ class Parser {
     (void)v;
   }
 
+  // Names are printed in tables, logs and the dashboard: no control characters.
+  void no_control(const std::string& field, std::string_view v) const {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const auto c = static_cast<unsigned char>(v[i]);
+      if (c < 0x20 || c == 0x7f) {
+        char code[8];
+        std::snprintf(code, sizeof code, "U+%04X", c);
+        fail(field, std::string("control character ") + code + " at character " +
+                        std::to_string(i + 1) + " of the text");
+      }
+    }
+  }
+
   LineDef parse(std::string_view text_in) const {
     json j;
+    if (import_) {
+      // A NUL byte (e.g. a trailing one from a C tool) is no JSON text.
+      if (const auto nul = text_in.find('\0'); nul != std::string_view::npos)
+        fail("(document)", "not valid JSON: NUL byte at byte " + std::to_string(nul + 1) + " of " +
+                               std::to_string(text_in.size()));
+    }
     try {
-      j = json::parse(text_in);
+      DuplicateKeys dup;
+      j = json::parse(text_in, std::ref(dup));
+      if (import_ && !dup.duplicate().empty())
+        fail(dup.duplicate(), "given twice (each key once per object)");
     } catch (const json::parse_error& e) {
       fail("(document)", std::string("not valid JSON: ") + e.what());
     }
@@ -136,6 +223,7 @@ class Parser {
         const json& e = (*r)[i];
         if (!e.is_string() || e.get<std::string>().empty())
           fail("routes[" + std::to_string(i) + "]", "must be a non-empty string");
+        if (import_) no_control("routes[" + std::to_string(i) + "]", e.get<std::string>());
         d.routes.push_back(e.get<std::string>());
       }
       std::sort(d.routes.begin(), d.routes.end());
@@ -204,6 +292,7 @@ class Parser {
 
  private:
   std::string source_;
+  bool import_ = true;
 };
 
 ordered to_ordered(const LineDef& d) {
@@ -236,7 +325,7 @@ std::optional<StoredLine> read_line(Statement& st) {
   s.version = st.int64(1);
   s.sha256 = st.text(2);
   s.imported_at = st.text(4);
-  s.def = parse_line_json(st.text(3), "lines.id=" + std::to_string(s.id));
+  s.def = Parser("lines.id=" + std::to_string(s.id), /*import=*/false).parse(st.text(3));
   return s;
 }
 
@@ -247,7 +336,7 @@ double flip(double v) { return v == 0 ? 0.0 : -v; }
 }  // namespace
 
 LineDef parse_line_json(std::string_view text, const std::string& source) {
-  return Parser(source).parse(text);
+  return Parser(source, /*import=*/true).parse(text);
 }
 
 std::string canonical_line_json(const LineDef& def) { return to_ordered(def).dump(); }

@@ -88,6 +88,55 @@ TEST(LineFormat, EveryRuleNamesItsField) {
   }
 }
 
+// Finding 9: `line import` accepted a key given twice (the last silently won), a
+// trailing NUL, km posts of +-1e300 and control characters in names.
+TEST(LineFormat, ImportRefusesDuplicateKeysNulHugeKmAndControlCharacters) {
+  auto refusal = [](const std::string& text) {
+    try {
+      parse_line_json(text, "p.json");
+    } catch (const LineFormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  const std::string ok = base().dump();
+  ASSERT_EQ(refusal(ok), "(accepted)");
+  // The same key twice, at the top and deep inside.
+  std::string dup_top = ok;
+  dup_top.insert(1, "\"name\": \"other\", ");
+  EXPECT_EQ(refusal(dup_top), "p.json: name: given twice (each key once per object)");
+  std::string dup_deep = ok;
+  const std::string grade = "\"from_km\":12.0";
+  const auto at = dup_deep.find(grade);
+  ASSERT_NE(at, std::string::npos) << ok;
+  dup_deep.insert(at, "\"from_km\":11.0,");
+  EXPECT_EQ(refusal(dup_deep), "p.json: grades[1].from_km: given twice (each key once per object)");
+  // A trailing NUL (and one inside).
+  EXPECT_EQ(refusal(ok + std::string(1, '\0')),
+            "p.json: (document): not valid JSON: NUL byte at byte " + std::to_string(ok.size() + 1) +
+                " of " + std::to_string(ok.size() + 1));
+  // Huge km posts: finite, but no railway's.
+  EXPECT_EQ(error_field([](json& j) { j["grades"][1]["to_km"] = 1e300; }), "grades[1].to_km");
+  EXPECT_EQ(error_field([](json& j) { j["grades"][0]["from_km"] = -1e300; }), "grades[0].from_km");
+  EXPECT_EQ(error_field([](json& j) { j["origin_km"] = 1e300; }), "origin_km");
+  EXPECT_EQ(error_field([](json& j) { j["points"][0]["km"] = -1e300; }), "points[0].km");
+  EXPECT_EQ(error_field([](json& j) {
+              j["grades"][1]["to_km"] = 100001.0;
+            }),
+            "grades[1].to_km");
+  // Control characters in any name.
+  EXPECT_EQ(error_field([](json& j) { j["name"] = "Daqin\x1b[31m"; }), "name");
+  EXPECT_EQ(error_field([](json& j) { j["routes"][0] = "1\n2"; }), "routes[0]");
+  EXPECT_EQ(error_field([](json& j) { j["points"][0]["name"] = std::string("a\x7f"); }),
+            "points[0].name");
+  json esc = base();
+  esc["name"] = "a\tb";
+  EXPECT_EQ(refusal(esc.dump()),
+            "p.json: name: control character U+0009 at character 2 of the text");
+  // What stays accepted: Chinese names, km up to 100 000, negative km.
+  EXPECT_EQ(error_field([](json& j) { j["name"] = "大秦线 (湖东—柳村南)"; }), "(accepted)");
+}
+
 TEST(LineFormat, CurveGapsAreAllowed) {
   EXPECT_EQ(error_field([](json& j) {
               j["curves"].push_back({{"from_km", 13.0}, {"to_km", 13.5}, {"radius_m", 600}});
