@@ -27,6 +27,7 @@ struct Opts {
   int port = 8080;
   int threads = 64;
   bool quiet = false;
+  bool allow_outside_static = false;
 };
 
 ltd::cli::Command reg{
@@ -39,7 +40,11 @@ ltd::cli::Command reg{
           ->capture_default_str();
       app.add_option("--config", o->config, "Server config JSON (tokens, limits; docs/api.md)")
           ->check(CLI::ExistingFile);
-      app.add_option("--web-root", o->web_root, "Dashboard folder (default: web_static/)");
+      app.add_option("--web-root", o->web_root,
+                     "Dashboard folder (default: web_static/); must lie in web_static/ unless "
+                     "--allow-web-root-outside-static (everything below it is served to anyone)");
+      app.add_flag("--allow-web-root-outside-static", o->allow_outside_static,
+                   "Let --web-root name a folder outside web_static/");
       app.add_option("--threads", o->threads,
                      "Worker threads: each serves one keep-alive connection at a time, so "
                      "this many clients are served at once")
@@ -70,9 +75,13 @@ ltd::cli::Command reg{
         ctx.version = LTD_VERSION;
         if (!o->config.empty()) {
           std::ifstream in(o->config);
-          nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-          if (j.is_discarded()) {
-            std::cerr << "ltdscore serve: " << o->config << ": not valid JSON\n";
+          nlohmann::json j;
+          try {
+            j = nlohmann::json::parse(in);
+          } catch (const nlohmann::json::parse_error& e) {
+            // e.g. "parse error at line 3, column 14: syntax error ... unexpected '}'"
+            std::cerr << "ltdscore serve: " << o->config << ": not valid JSON: " << e.what()
+                      << "\n";
             return ltd::cli::kExitFailure;
           }
           try {
@@ -82,9 +91,9 @@ ltd::cli::Command reg{
             return ltd::cli::kExitFailure;
           }
         }
-        // The config's web_root must lie in the static folder (unless it says
-        // allow_web_root_outside_static); --web-root is the operator's own
-        // choice on the command line and is taken as given.
+        // The web root (config web_root, or --web-root over it) must lie in the
+        // static folder unless explicitly allowed (allow_web_root_outside_static /
+        // --allow-web-root-outside-static): `--web-root /` served /etc/passwd.
         const std::string static_dir = fs::exists("web_static") ? "web_static" : LTD_WEB_STATIC_DIR;
         std::string config_root;
         try {
@@ -92,6 +101,17 @@ ltd::cli::Command reg{
         } catch (const std::invalid_argument& e) {
           std::cerr << "ltdscore serve: " << o->config << ": " << e.what() << "\n";
           return ltd::cli::kExitFailure;
+        }
+        if (!o->web_root.empty()) {
+          ltd::http::ServerConfig flag = ctx.config;
+          flag.web_root = o->web_root;
+          flag.allow_web_root_outside_static = o->allow_outside_static;
+          try {
+            (void)flag.resolve_web_root(static_dir, "--web-root");
+          } catch (const std::invalid_argument& e) {
+            std::cerr << "ltdscore serve: " << e.what() << "\n";
+            return ltd::cli::kExitUsage;
+          }
         }
         ltd::http::ServerOptions so;
         so.bind = o->bind;

@@ -115,7 +115,8 @@ ServerConfig ServerConfig::from_json(const nlohmann::json& j) {
   return c;
 }
 
-std::string ServerConfig::resolve_web_root(const std::string& static_dir) const {
+std::string ServerConfig::resolve_web_root(const std::string& static_dir,
+                                           const std::string& what) const {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path base = fs::weakly_canonical(fs::absolute(static_dir), ec);
@@ -128,9 +129,11 @@ std::string ServerConfig::resolve_web_root(const std::string& static_dir) const 
   }
   const bool inside = !ec && b == base.end();
   if (!inside)
-    throw std::invalid_argument("config.web_root: " + root.string() +
-                                " is outside the static folder " + base.string() +
-                                " (set allow_web_root_outside_static: true to serve it anyway)");
+    throw std::invalid_argument(what + ": " + root.string() + " is outside the static folder " +
+                                base.string() +
+                                (what == "config.web_root"
+                                     ? " (set allow_web_root_outside_static: true to serve it anyway)"
+                                     : " (add --allow-web-root-outside-static to serve it anyway)"));
   return web_root;
 }
 

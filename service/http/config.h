@@ -47,7 +47,9 @@ struct ServerConfig {
   // process's working directory, refused (std::invalid_argument) when it lies
   // outside `static_dir` unless allow_web_root_outside_static; "" gives
   // `static_dir`.
-  std::string resolve_web_root(const std::string& static_dir) const;
+  // `what` names the setting in the message (the config key or the CLI flag).
+  std::string resolve_web_root(const std::string& static_dir,
+                               const std::string& what = "config.web_root") const;
   // Principal for an "Authorization" header value (may be empty): scheme
   // "Bearer" in any letter case (RFC 9110 11.1). Constant-time token
   // comparison; unknown token or another scheme -> nullopt (answered 401).

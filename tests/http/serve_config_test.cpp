@@ -101,6 +101,59 @@ TEST(ServeCommandTest, RefusesAConfigWithAnUnknownKeyOrAWebRootOutside) {
   fs::remove_all(dir);
 }
 
+// `--web-root /` was taken as given (the operator's choice) and served
+// /etc/passwd like the config's web_root did: it is checked the same way now,
+// and --allow-web-root-outside-static is the explicit consent.
+TEST(ServeCommandTest, WebRootFlagOutsideTheStaticFolderIsRefused) {
+  const fs::path dir = fs::temp_directory_path() / ("ltd_serve_flag_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string db = (dir / "t.db").string();
+  { ltd::store::Store s(db); }
+  for (const std::string& root : {std::string("/"), std::string("/etc"), dir.string()}) {
+    std::string out;
+    const int rc = run(std::string("cd ") + LTD_SOURCE_DIR + " && timeout 10 " + LTDSCORE_BIN +
+                           " serve --quiet --port 0 --db " + db + " --web-root " + root,
+                       out);
+    EXPECT_EQ(rc, 2) << root << ": " << out;
+    EXPECT_NE(out.find("--web-root: "), std::string::npos) << out;
+    EXPECT_NE(out.find("outside the static folder"), std::string::npos) << out;
+    EXPECT_NE(out.find("--allow-web-root-outside-static"), std::string::npos) << out;
+  }
+  // Inside the static folder it starts (killed by the timeout while serving: 124).
+  std::string out;
+  EXPECT_EQ(run(std::string("cd ") + LTD_SOURCE_DIR + " && timeout 2 " + LTDSCORE_BIN +
+                    " serve --quiet --port 0 --db " + db + " --web-root web_static",
+                out),
+            124)
+      << out;
+  out.clear();
+  EXPECT_EQ(run(std::string("cd ") + LTD_SOURCE_DIR + " && timeout 2 " + LTDSCORE_BIN +
+                    " serve --quiet --port 0 --db " + db + " --web-root " + dir.string() +
+                    " --allow-web-root-outside-static",
+                out),
+            124)
+      << out;
+  fs::remove_all(dir);
+}
+
+// A config that is not JSON: the message names the file and where it breaks
+// (it said only "not valid JSON").
+TEST(ServeCommandTest, ConfigParseErrorNamesFileLineAndColumn) {
+  const fs::path dir = fs::temp_directory_path() / ("ltd_serve_json_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string db = (dir / "t.db").string();
+  { ltd::store::Store s(db); }
+  std::ofstream(dir / "c.json") << "{\n  \"max_points\": 10,\n  \"tokens\": [}\n";
+  std::string out;
+  const int rc = run(std::string("timeout 10 ") + LTDSCORE_BIN + " serve --quiet --port 0 --db " +
+                         db + " --config " + (dir / "c.json").string(),
+                     out);
+  EXPECT_EQ(rc, 3) << out;
+  EXPECT_NE(out.find((dir / "c.json").string() + ": not valid JSON: "), std::string::npos) << out;
+  EXPECT_NE(out.find("line 3, column 14"), std::string::npos) << out;
+  fs::remove_all(dir);
+}
+
 // Finding 8: serve served a store with a newer schema (health "ok", uploads
 // 500). It refuses it now, naming the versions, as `trips` does.
 TEST(ServeCommandTest, RefusesAStoreWithANewerSchema) {
