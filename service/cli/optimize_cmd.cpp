@@ -168,6 +168,12 @@ int run(const Opts& o) {
   if (o.baseline[2] > 1 || o.baseline[3] > 1)
     return std::cerr << "ltdscore optimize: error: --baseline: N_BC and N_CC must be in [0, 1]\n",
            ltd::cli::kExitUsage;
+  // The values are ordered v_B, v_C: a cycle brakes at v_B and releases at the
+  // lower v_C; swapped, the reference cycle was driven as given (nonsense).
+  if (!(o.baseline[0] > o.baseline[1]))
+    return std::cerr << "ltdscore optimize: error: --baseline: v_B (brake speed, first) must be "
+                        "above v_C (release speed, second)\n",
+           ltd::cli::kExitUsage;
   try {
     std::unique_ptr<ltd::store::Store> store;
     if (!o.db.empty()) store = std::make_unique<ltd::store::Store>(o.db);

@@ -101,8 +101,17 @@ int run(const Opts& o) {
       if (!in) throw std::invalid_argument("cannot read profile file " + f);
       std::ostringstream ss;
       ss << in.rdbuf();
-      b.custom_profiles.push_back(
-          ltd::analysis::ScoreProfile::from_json(nlohmann::json::parse(ss.str())));
+      nlohmann::json doc;
+      try {
+        doc = nlohmann::json::parse(ss.str());
+      } catch (const nlohmann::json::parse_error& e) {  // it said only "parse error at line 1"
+        throw std::invalid_argument(f + ": not valid JSON: " + e.what());
+      }
+      try {
+        b.custom_profiles.push_back(ltd::analysis::ScoreProfile::from_json(doc));
+      } catch (const std::exception& e) {
+        throw std::invalid_argument(f + ": " + e.what());
+      }
       const std::string& n = b.custom_profiles.back().name;
       if (n.empty() || n == "safety_first" || n == "energy_first")
         throw std::invalid_argument(f + ": profile needs a \"name\" other than the built-ins");

@@ -21,7 +21,8 @@ TEST(OptimizeCli, RefusesBadNumbersNamingTheOption) {
       {"--hold-eb", "1.5"},         {"--alpha1", "-1"},           {"--alpha2", "inf"},
       {"--alpha3", "1e300"},        {"--t-goal", "0"},            {"--t-goal-length", "nan"},
       {"--search-dt", "nan"},       {"--dt", "1e-300"},           {"--baseline", "70,31,nan,0.9"},
-      {"--baseline", "70,31,0.9,2"}, {"--scene-index", "-3"},      {"--entry-speed", "0x10"}};
+      {"--baseline", "70,31,0.9,2"}, {"--scene-index", "-3"},      {"--entry-speed", "0x10"},
+      {"--baseline", "31,70,0.9,0.9"}, {"--baseline", "50,50,0.9,0.9"}};  // v_B <= v_C
   for (const auto& [opt, val] : bad) {
     auto r = run({LTDSCORE_BIN, "optimize", "--db", db, "--line", "daqin-demo", "--scene-index",
                   "0", opt, val});

@@ -326,3 +326,31 @@ TEST(ScoreCli, RealTripScoredWithoutALineAndAgainOnceItIsImported) {
 
 }  // namespace
 }  // namespace ltd::score_test
+
+namespace ltd::score_test {
+namespace {
+
+// A --profile file that is not JSON: the message named neither the file nor
+// anything but nlohmann's position ("parse error at line 2, column 3").
+TEST(ScoreCli, ProfileErrorsNameTheFile) {
+  TempDir dir;
+  const std::string db = (dir.path() / "s.db").string();
+  { store::Store s(db); }
+  const std::string bad = (dir.path() / "bad profile.json").string();
+  auto write_file = [](const std::string& p, const std::string& text) {
+    std::ofstream(p, std::ios::binary) << text;
+  };
+  write_file(bad, "{\"name\": \"mine\",\n  \"w_f\": }\n");
+  Result r = sh(bin() + " score --db " + db + " --profile '" + bad + "' -q 2>&1");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find(bad + ": not valid JSON: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("line 2, column"), std::string::npos) << r.out;
+  // Valid JSON, invalid profile: the file is named too.
+  write_file(bad, "{\"name\": \"mine\", \"w_f\": \"x\"}");
+  r = sh(bin() + " score --db " + db + " --profile '" + bad + "' -q 2>&1");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_EQ(r.out.rfind("ltdscore score: error: " + bad + ": ", 0), 0u) << r.out;
+}
+
+}  // namespace
+}  // namespace ltd::score_test
