@@ -205,10 +205,7 @@ std::string replace_invalid_utf8(std::string_view s) {
 }
 
 std::string hex_of(std::string_view s) {
-  static const char* digits = "0123456789abcdef";
-  std::string out;
-  for (unsigned char c : s) out.append({digits[c >> 4], digits[c & 15]});
-  return out;
+  return store::hex_lower(reinterpret_cast<const unsigned char*>(s.data()), s.size());
 }
 
 // The file name as stored: base name, valid UTF-8.
@@ -560,18 +557,22 @@ class StoreSink final : public RowSink {
     if (rc != SQLITE_OK) throw store::SqliteError("bind record", rc);
   }
 
+  // An optional integer of any width: its value, or NULL.
+  template <class T>
+  static void hash_opt_int(store::TripContentHash& h, const std::optional<T>& x) {
+    if (x)
+      h.integer(static_cast<std::int64_t>(*x));
+    else
+      h.null();
+  }
+
   // The slot's values into the canonical content hash, exactly as bind_slot binds
   // them (empty text = NULL; kRecordFields order, service/store/trip_identity.h).
   void hash_slot(const Slot& s) {
     const RowView& r = s.v;
     store::TripContentHash& h = hash_;
     auto text = [&](std::string_view t) { t.empty() ? h.null() : h.text(t); };
-    auto oint = [&](const auto& x) {
-      if (x)
-        h.integer(static_cast<std::int64_t>(*x));
-      else
-        h.null();
-    };
+    auto oint = [&](const auto& x) { hash_opt_int(h, x); };
     h.record();
     oint(r.seq);
     h.integer(r.time_ms);
@@ -609,12 +610,7 @@ class StoreSink final : public RowSink {
   void hash_header(const TripHeader& t) {
     store::TripContentHash& h = hash_;
     auto text = [&](const std::optional<std::string>& v) { v ? h.text(*v) : h.null(); };
-    auto oint = [&](const std::optional<int>& v) {
-      if (v)
-        h.integer(static_cast<std::int64_t>(*v));
-      else
-        h.null();
-    };
+    auto oint = [&](const std::optional<int>& v) { hash_opt_int(h, v); };
     h.header();
     for (const auto* v : {&t.train_number, &t.driver_id, &t.driver_name, &t.co_driver_id,
                           &t.loco_type, &t.loco_number, &t.route, &t.service_kind, &t.loco_role,

@@ -7,6 +7,8 @@
 #include <span>
 #include <stdexcept>
 
+#include "service/store/sha256.h"
+
 namespace ltd::store {
 namespace {
 
@@ -119,13 +121,7 @@ std::string TripContentHash::finish_hex() {
   unsigned int len = 0;
   if (EVP_DigestFinal_ex(static_cast<EVP_MD_CTX*>(ctx_), md, &len) != 1 || len != 32)
     throw std::runtime_error("sha256: EVP_DigestFinal failed");
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out(64, '0');
-  for (unsigned int i = 0; i < len; ++i) {
-    out[2 * i] = kHex[md[i] >> 4];
-    out[2 * i + 1] = kHex[md[i] & 15];
-  }
-  return out;
+  return hex_lower(md, len);
 }
 
 std::string stored_trip_content_sha256(sqlite3* db, std::int64_t trip_id) {

@@ -18,12 +18,9 @@ struct RunResult {
   std::string out, err;
 };
 
-// fork + exec of argv[0] with stdout/stderr to temp files; the child's pid is
-// passed to `on_start` (if set) before waiting, e.g. to kill it.
-template <class OnStart>
-RunResult run(const std::vector<std::string>& argv, OnStart on_start) {
-  TempDir tmp;
-  const std::string out = tmp.file("out"), err = tmp.file("err");
+// fork + exec of argv[0] with stdout and stderr to the files `out` and `err`.
+inline pid_t spawn(const std::vector<std::string>& argv, const std::string& out,
+                   const std::string& err) {
   pid_t pid = fork();
   if (pid == 0) {
     int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -36,6 +33,16 @@ RunResult run(const std::vector<std::string>& argv, OnStart on_start) {
     execv(args[0], args.data());
     _exit(127);
   }
+  return pid;
+}
+
+// spawn() with stdout/stderr to temp files; the child's pid is passed to
+// `on_start` (if set) before waiting, e.g. to kill it.
+template <class OnStart>
+RunResult run(const std::vector<std::string>& argv, OnStart on_start) {
+  TempDir tmp;
+  const std::string out = tmp.file("out"), err = tmp.file("err");
+  const pid_t pid = spawn(argv, out, err);
   on_start(pid);
   int status = 0;
   waitpid(pid, &status, 0);

@@ -14,6 +14,12 @@
 namespace ltd::reltest {
 namespace {
 
+// The store `db` replaced by a copy of `pristine` (WAL and shm files removed).
+void reset(const std::string& pristine, const std::string& db) {
+  for (const char* ext : {"", "-wal", "-shm"}) fs::remove(db + ext);
+  fs::copy_file(pristine, db);
+}
+
 // Runs `work` with the k-th write failing, for k = 0, 1, ... until a run sees no
 // fault; `check` gets whether `work` threw. Returns the number of faulted runs.
 template <class Setup, class Work, class Check>
@@ -69,10 +75,7 @@ TEST(Reliability, DiskFullDuringIngestLeavesAllOrNothing) {
   for (bool persistent : {false, true}) {
     const int n = fault_loop(
         vfs, persistent,
-        [&] {
-          for (const char* ext : {"", "-wal", "-shm"}) fs::remove(db + ext);
-          fs::copy_file(pristine, db);
-        },
+        [&] { reset(pristine, db); },
         [&] {
           store::Store s(db);
           const auto r = ingest::ingest_file(s, second);
@@ -121,10 +124,7 @@ TEST(Reliability, DiskFullDuringTheBatchLosesNoTrip) {
   for (bool persistent : {false, true}) {
     const int n = fault_loop(
         vfs, persistent,
-        [&] {
-          for (const char* ext : {"", "-wal", "-shm"}) fs::remove(db + ext);
-          fs::copy_file(pristine, db);
-        },
+        [&] { reset(pristine, db); },
         [&] {
           store::Store s(db);
           store::run_batch(s, bo);

@@ -149,20 +149,8 @@ inline void expect_sound(const std::string& db) {
 // A child process started with fork/exec, stdout/stderr to files.
 class Child {
  public:
-  Child(const std::vector<std::string>& argv, const std::string& out, const std::string& err) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(o, 1);
-      dup2(e, 2);
-      std::vector<char*> args;
-      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
-      execv(args[0], args.data());
-      _exit(127);
-    }
-  }
+  Child(const std::vector<std::string>& argv, const std::string& out, const std::string& err)
+      : pid_(testutil::spawn(argv, out, err)) {}
   ~Child() {
     if (pid_ > 0 && !reaped_) {
       ::kill(pid_, SIGKILL);
