@@ -20,7 +20,6 @@
 #include "ingest/encoding.h"
 #include "ingest/huge_pages.h"
 #include "service/store/sha256.h"
-#include "service/store/trip_identity.h"
 
 namespace ltd::ingest {
 namespace {

@@ -17,7 +17,6 @@
 // names) and trips.facts (raw key names differ between layouts; the typed columns
 // hold what they mean), start_ms / end_ms / row_count (they follow from the rows).
 #include <cstdint>
-#include <optional>
 #include <string>
 #include <string_view>
 
@@ -62,30 +61,7 @@ inline constexpr CanonicalField kHeaderFields[] = {
     {"formation", FieldType::kText},
 };
 
-// Streams the canonical form into SHA-256 (buffered: one digest update per 64 KiB).
-class TripContentHash {
- public:
-  TripContentHash();
-  ~TripContentHash();
-  TripContentHash(const TripContentHash&) = delete;
-  TripContentHash& operator=(const TripContentHash&) = delete;
-
-  void record() { buf_.push_back('R'); }  // a record's values follow
-  void header() { buf_.push_back('H'); }  // the header's values follow
-  void null() { buf_.push_back('\0'); }
-  void integer(std::int64_t v);
-  void real(double v);
-  void text(std::string_view v);
-  void integer(const std::optional<std::int64_t>& v) { v ? integer(*v) : null(); }
-  void real(const std::optional<double>& v) { v ? real(*v) : null(); }
-  // 64 lowercase hex digits; the object is spent afterwards.
-  std::string finish_hex();
-
- private:
-  void flush();
-  std::string buf_;
-  void* ctx_ = nullptr;  // EVP_MD_CTX
-};
+// TripContentHash (service/store/sha256.h) streams this form into SHA-256.
 
 // The content hash of a stored trip, computed from its trips and records rows.
 std::string stored_trip_content_sha256(sqlite3* db, std::int64_t trip_id);
