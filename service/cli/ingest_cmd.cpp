@@ -18,7 +18,16 @@ struct Opts {
   std::string km_unit = "auto";
   bool json = false;
   bool quiet = false;
+  std::uint64_t max_file_mb = 1024;
 };
+
+// "\tduplicate of trip N (same bytes | same content | same trip)".
+std::string duplicate_note(const ltd::ingest::IngestResult& r) {
+  const std::string why = r.duplicate_of == "file"    ? "same bytes"
+                          : r.copy_rule == "content" ? "same content"
+                                                     : "same trip";
+  return "\tduplicate of trip " + std::to_string(r.trip_id.value_or(0)) + " (" + why + ")";
+}
 
 int run(const Opts& o) {
   using namespace ltd::ingest;
@@ -27,12 +36,24 @@ int run(const Opts& o) {
   IngestOptions io;
   io.encoding = o.encoding;
   io.km_unit = o.km_unit;
+  io.max_file_bytes = o.max_file_mb << 20;
   nlohmann::json out_files = nlohmann::json::array();
   std::int64_t n_ing = 0, n_dup = 0, n_rej = 0, rows = 0, warnings = 0, n_same_trip = 0,
                n_binary = 0, n_unknown = 0;
   const bool progress = files.size() > 1 && !o.quiet;
   for (std::size_t i = 0; i < files.size(); ++i) {
-    IngestResult r = ingest_file(store, files[i], io);
+    IngestResult r;
+    try {
+      r = ingest_file(store, files[i], io);
+    } catch (const ltd::store::SqliteError& e) {
+      // A store failure (disk full, I/O error) is not the file's fault: say which
+      // file it was and that its transaction was rolled back; the files before it
+      // are stored, the ones after it were not tried.
+      std::cerr << "ltdscore ingest: " << files[i].string() << ": store failure: " << e.what()
+                << "; nothing of it was stored (" << i << " of " << files.size()
+                << " files done, the rest not tried)\n";
+      return ltd::cli::kExitFailure;
+    }
     switch (r.status) {
       case IngestStatus::kIngested:
         ++n_ing;
@@ -71,7 +92,12 @@ int run(const Opts& o) {
       f["warnings"].push_back(
           {{"line", w.line}, {"column", w.column}, {"field", w.field}, {"message", w.message}});
     f["format"] = r.format;
-    if (!r.duplicate_of.empty()) f["duplicate_of"] = r.duplicate_of;
+    if (!r.duplicate_of.empty()) {
+      f["duplicate_of"] = r.duplicate_of;
+      // The trip this file is a copy of (docs/store.md "Trip identity"), and why.
+      f["duplicate_of_trip"] = r.trip_id ? nlohmann::json(*r.trip_id) : nlohmann::json(nullptr);
+      f["duplicate_rule"] = r.duplicate_of == "file" ? std::string("bytes") : r.copy_rule;
+    }
     std::string binary_note;
     if (r.binary && r.status != IngestStatus::kRejected) {
       const BinaryStats& b = *r.binary;
@@ -95,9 +121,7 @@ int run(const Opts& o) {
       std::cout << to_string(r.status) << "\t" << r.path << "\ttrip " << r.trip_id.value_or(0)
                 << "\t" << r.rows << " rows"
                 << (r.warning_count ? "\t" + std::to_string(r.warning_count) + " warnings" : "")
-                << (r.duplicate_of == "trip" ? "\tsame trip as trip " +
-                                                   std::to_string(r.trip_id.value_or(0))
-                                             : std::string())
+                << (r.status == IngestStatus::kDuplicate ? duplicate_note(r) : std::string())
                 << binary_note << "\n";
   }
   if (o.json) {
@@ -139,13 +163,19 @@ ltd::cli::Command reg{
           ->check(CLI::IsMember({"auto", "utf-8", "gbk", "gb18030"}));
       app.add_option("--km-unit", o->km_unit, "Unit of the 公里标 column")
           ->check(CLI::IsMember({"auto", "m", "km"}));
+      app.add_option("--max-file-mb", o->max_file_mb,
+                     "Larger files are rejected unread (1 .. 16384 MiB)")
+          ->check(CLI::Range(1, 16384))
+          ->capture_default_str();
       app.add_flag("--json", o->json, "JSON report on stdout");
       app.add_flag("-q,--quiet", o->quiet, "No per-file progress on stderr");
       app.footer(
           "Each file is one transaction: a rejected file (reported file:line:column: reason on "
           "stderr) writes nothing and the others go on. Re-ingesting identical content is a "
-          "no-op reported as duplicate; so is another file of a stored trip (a binary record and "
-          "its text export: same start, end, train, driver). Binary records (magic B0 F0) are "
+          "no-op reported as duplicate; another file of a stored trip is kept as a file but "
+          "reported as a duplicate of that trip: the same header facts and records whatever the "
+          "encoding, line endings, BOM or format, or a binary record and its text export (same "
+          "start, end, train, driver). Binary records (magic B0 F0) are "
           "decoded whatever their name. Exit 0 all stored, 1 some rejected, 3 store failure.");
       return [o]() { return run(*o); };
     }};

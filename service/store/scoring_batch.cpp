@@ -26,19 +26,19 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// An exclusive flock() on a lock file next to the store: released by the
-// kernel when the process dies, so a killed batch never blocks the next one.
+// A flock() on a lock file next to the store: released by the kernel when the
+// process dies, so a killed batch never blocks the next one. `busy` is the
+// message when another batch holds it.
 class LockFile {
  public:
-  explicit LockFile(const std::string& path) {
+  LockFile(const std::string& path, bool exclusive, const std::string& busy) {
     fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
     if (fd_ < 0) throw StoreError("cannot open lock file " + path + ": " + std::strerror(errno));
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    if (::flock(fd_, (exclusive ? LOCK_EX : LOCK_SH) | LOCK_NB) != 0) {
       const int err = errno;
       ::close(fd_);
       fd_ = -1;
-      if (err == EWOULDBLOCK)
-        throw StoreError("another `ltdscore score` of this shard is running (lock " + path + ")");
+      if (err == EWOULDBLOCK) throw StoreError(busy + " (lock " + path + ")");
       throw StoreError("cannot lock " + path + ": " + std::strerror(err));
     }
   }
@@ -159,7 +159,11 @@ std::vector<std::int64_t> trips_to_do(Connection& db, const BatchOptions& o,
       "SELECT t.id FROM trips t WHERE (t.id % ?1) = ?2 "
       "AND (?3 IS NULL OR coalesce(t.start_date, date(t.start_ms / 1000, 'unixepoch')) >= ?3) "
       "AND NOT EXISTS (SELECT 1 FROM trip_analyses ta WHERE ta.trip_id = t.id "
-      "AND ta.run_id = ?5) ";
+      "AND ta.run_id = ?5) "
+      // A trip that repeats an earlier trip's content (stored before schema 0010,
+      // docs/store.md "Trip identity") is not analysed again.
+      "AND NOT EXISTS (SELECT 1 FROM trip_contents c JOIN trip_contents o ON o.sha256 = c.sha256 "
+      "WHERE c.trip_id = t.id AND o.trip_id < t.id) ";
   if (!o.rebuild)
     sql +=
         "AND NOT EXISTS (SELECT 1 FROM trip_analyses ta JOIN analysis_runs r ON r.id = ta.run_id "
@@ -220,7 +224,18 @@ BatchSummary run_batch(Store& store, const BatchOptions& o) {
   if (o.jobs < 1) throw std::invalid_argument("jobs must be >= 1");
   if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
     throw std::invalid_argument("bad shard");
-  LockFile lock(lock_path(store, o));
+  // The whole-store lock DB.score.lock: an unsharded batch holds it exclusively,
+  // every shard shared, so shards run side by side but never beside an
+  // unsharded batch (both would analyse the same trips). A shard also holds its
+  // own DB.score-I-N.lock exclusively.
+  const bool sharded = o.shard_count > 1;
+  LockFile whole(store.path() + ".score.lock", !sharded,
+                 sharded ? "an unsharded `ltdscore score` is running; a shard cannot run beside it"
+                         : "another `ltdscore score` is running (unsharded or a shard)");
+  std::optional<LockFile> shard_lock;
+  if (sharded)
+    shard_lock.emplace(lock_path(store, o), true,
+                       "another `ltdscore score` of this shard is running");
   Connection& db = store.db();
   BatchSummary s;
   if (o.shard_count > 1)
