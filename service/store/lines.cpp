@@ -6,6 +6,7 @@
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "service/store/sha256.h"
 
@@ -66,16 +67,19 @@ class Parser {
 
   // A sorted list of ranges with their input index; checks from < to and
   // overlaps; `contiguous` also forbids gaps.
-  template <class S, class Value>
+  template <class S, class Value, class Extra = std::nullptr_t>
   std::vector<S> ranges(const json* arr, const std::string& key, const std::string& value_key,
-                        Value check_value, bool contiguous) const {
+                        Value check_value, bool contiguous, std::set<std::string> extra_keys = {},
+                        Extra read_extra = nullptr) const {
     std::vector<std::pair<S, std::size_t>> v;
     if (!arr) return {};
     for (std::size_t i = 0; i < arr->size(); ++i) {
       std::string f = key + "[" + std::to_string(i) + "]";
       const json& e = (*arr)[i];
-      only_keys(e, f, {"from_km", "to_km", value_key});
+      extra_keys.insert({"from_km", "to_km", value_key});
+      only_keys(e, f, extra_keys);
       S s{number(e, f, "from_km"), number(e, f, "to_km"), number(e, f, value_key)};
+      if constexpr (!std::is_same_v<Extra, std::nullptr_t>) read_extra(e, f, s);
       if (!(s.to_km > s.from_km))
         fail(f + ".to_km",
              "must be greater than from_km (" + num(s.to_km) + " <= " + num(s.from_km) + ")");
@@ -123,7 +127,7 @@ class Parser {
     }
     only_keys(j, "",
               {"format", "name", "description", "routes", "km_direction", "origin_km", "grades",
-               "curves", "speed_limits", "points"});
+               "curves", "speed_limits", "points", "inferred"});
     LineDef d;
     if (j.contains("format")) {
       if (j["format"] != "ltd-line/1") fail("format", "must be \"ltd-line/1\"");
@@ -158,7 +162,13 @@ class Parser {
           if (std::abs(s.permille) > 50)
             fail(f, "must be within -50 .. 50 (" + num(s.permille) + ")");
         },
-        true);
+        true, {"permille_se"}, [&](const json& e, const std::string& f, LineGrade& s) {
+          if (!e.contains("permille_se")) return;
+          const double se = number(e, f, "permille_se");
+          if (!(se >= 0 && se <= 50))
+            fail(f + ".permille_se", "must be within 0 .. 50 (" + num(se) + ")");
+          s.permille_se = se;
+        });
     const double lo = d.start_km(), hi = d.end_km();
     const json* c = array(j, "curves", false);
     d.curves = ranges<LineCurve>(
@@ -194,6 +204,19 @@ class Parser {
       std::stable_sort(d.points.begin(), d.points.end(),
                        [](const LinePoint& a, const LinePoint& b) { return a.km < b.km; });
     }
+    if (j.contains("inferred")) {
+      const json& e = j["inferred"];
+      only_keys(e, "inferred", {"method", "trips", "drivers"});
+      LineInference inf;
+      inf.method = text(e, "inferred", "method");
+      for (auto [key, dst] : {std::pair{"trips", &inf.trips}, std::pair{"drivers", &inf.drivers}}) {
+        const double v = number(e, "inferred", key);
+        if (!(v >= 0 && v <= 1e9 && v == std::floor(v)))
+          fail(std::string("inferred.") + key, "must be a whole number >= 0 (" + num(v) + ")");
+        *dst = static_cast<int>(v);
+      }
+      d.inferred = inf;
+    }
     if (j.contains("origin_km")) {
       d.origin_km = number(j, "", "origin_km");
       if (*d.origin_km < lo - kEpsKm || *d.origin_km > hi + kEpsKm)
@@ -214,8 +237,11 @@ ordered to_ordered(const LineDef& d) {
   j["km_direction"] = d.direction == KmDirection::kIncreasing ? "increasing" : "decreasing";
   if (d.origin_km) j["origin_km"] = *d.origin_km;
   j["grades"] = ordered::array();
-  for (const auto& s : d.grades)
-    j["grades"].push_back({{"from_km", s.from_km}, {"to_km", s.to_km}, {"permille", s.permille}});
+  for (const auto& s : d.grades) {
+    ordered g{{"from_km", s.from_km}, {"to_km", s.to_km}, {"permille", s.permille}};
+    if (s.permille_se) g["permille_se"] = *s.permille_se;  // only inferred profiles
+    j["grades"].push_back(std::move(g));
+  }
   j["curves"] = ordered::array();
   for (const auto& s : d.curves)
     j["curves"].push_back({{"from_km", s.from_km}, {"to_km", s.to_km}, {"radius_m", s.radius_m}});
@@ -226,6 +252,10 @@ ordered to_ordered(const LineDef& d) {
   j["points"] = ordered::array();
   for (const auto& p : d.points)
     j["points"].push_back({{"km", p.km}, {"name", p.name}, {"kind", p.kind}});
+  if (d.inferred)  // absent on surveyed profiles: their canonical form is unchanged
+    j["inferred"] = {{"method", d.inferred->method},
+                     {"trips", d.inferred->trips},
+                     {"drivers", d.inferred->drivers}};
   return j;
 }
 

@@ -19,6 +19,9 @@ enum class KmDirection { kIncreasing, kDecreasing };  // km posts along the dire
 
 struct LineGrade {
   double from_km = 0, to_km = 0, permille = 0;
+  // Standard error of `permille` (extension "permille_se", docs/line-format.md):
+  // set on inferred profiles (docs/line-infer.md), absent on surveyed ones.
+  std::optional<double> permille_se = std::nullopt;
 };  // + = rising with km posts
 struct LineCurve {
   double from_km = 0, to_km = 0, radius_m = 0;
@@ -31,6 +34,13 @@ struct LinePoint {
   std::string name, kind;  // kind: station | signal | neutral_section | other
 };
 
+// How an inferred profile was made (extension "inferred", docs/line-format.md).
+struct LineInference {
+  std::string method;  // "ltd-line-infer/1"
+  int trips = 0;       // trips the grades rest on
+  int drivers = 0;
+};
+
 // A validated profile in km posts; sections sorted by from_km, points by km.
 struct LineDef {
   std::string name;
@@ -41,6 +51,7 @@ struct LineDef {
   std::vector<LineCurve> curves;    // non-overlapping, gaps = straight track
   std::vector<LineLimit> limits;    // non-overlapping, gaps = no line limit
   std::vector<LinePoint> points;
+  std::optional<LineInference> inferred;  // set: the grades are inferred from records
 
   double start_km() const { return grades.front().from_km; }
   double end_km() const { return grades.back().to_km; }
