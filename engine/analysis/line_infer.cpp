@@ -835,34 +835,19 @@ InferredLine infer_line(std::span<const InferTrip> trips_in, const LineInferOpti
     diag_med = d.empty() ? 1.0 : median(d);
   }
   const int min_cells = std::max(1, static_cast<int>(std::lround(o.min_section_m / o.cell_m)));
-  // The weight of the TV fit by BIC over a range (degrees of freedom = the
-  // number of flat runs of the fit, as for the fused lasso).
+  // The TV weight from the prior on the line: the objective is ½χ² + λ·Σ|ΔG|,
+  // the Bayesian weight for Laplace-distributed grade changes of mean |ΔG| = b
+  // per cell is σ²/b, σ² the residual scale of the windows (estimated from a
+  // light fit: χ² / (N − effective degrees of freedom)).
   const double nw = static_cast<double>(pb.windows.size());
-  struct Candidate {
-    double lambda = 0, chi2 = 0, df = 0;
-    Eigen::VectorXd x;
-    std::vector<int> start;
-  };
-  std::vector<Candidate> cands;
-  for (int j = 0; j < o.tv_steps; ++j) {
-    Candidate c;
-    c.lambda = diag_med * o.tv_weight * std::pow(3.0, j);
-    c.x = tv_fit(pb, c.lambda, &c.df);
-    c.chi2 = pb.yWy - 2.0 * c.x.dot(pb.g) + c.x.dot(pb.H * c.x);
-    c.start = segment(c.x, pb.ncells, 0.1, min_cells);
-    cands.push_back(std::move(c));
-  }
-  const double dof = std::max(1.0, nw - cands.front().df);
-  const double sigma2 = std::max(cands.front().chi2 / dof, 1e-6);
-  const Candidate* best = nullptr;
-  double best_bic = 1e300;
-  for (const auto& c : cands) {
-    const double bic = c.chi2 / sigma2 + c.df * std::log(nw);
-    if (bic < best_bic) best_bic = bic, best = &c;
-  }
-  const double lambda = best->lambda;
-  const Eigen::VectorXd& fine = best->x;
-  const Posterior f = posterior(pb, fine, lambda, best->start);
+  double df0 = 0.0;
+  const Eigen::VectorXd light = tv_fit(pb, diag_med * o.tv_weight, &df0);
+  const double chi2_0 = pb.yWy - 2.0 * light.dot(pb.g) + light.dot(pb.H * light);
+  const double sigma2 = std::max(chi2_0 / std::max(1.0, nw - df0), 1e-6);
+  const double b_cell = o.grade_change_permille_per_km * o.cell_m / 1000.0;
+  const double lambda = sigma2 / std::max(b_cell, 1e-6);
+  const Eigen::VectorXd fine = tv_fit(pb, lambda);
+  const Posterior f = posterior(pb, fine, lambda, segment(fine, pb.ncells, 0.25, min_cells));
 
   InferredLine out;
   out.direction = direction;

@@ -41,12 +41,15 @@ struct InferTrip {
 struct LineInferOptions {
   double cell_m = 100.0;          // fine grid of the deconvolution
   double min_section_m = 200.0;   // shorter change-point segments are merged
-  // Weights of the total-variation fit tried (BIC picks one): tv_weight ×
-  // 3^j, j < tv_steps, per unit of the median data weight of a cell.
+  // Prior on the line's grade changes (total variation per km, ‰): sets the
+  // weight of the total-variation fit (docs/line-infer.md). Surveyed profiles:
+  // daqin-demo ~1 ‰/km, the test lines 1.5–2 ‰/km.
+  double grade_change_permille_per_km = 2.0;
+  // Weight of the light fit the residual scale is estimated from, per unit of
+  // the median data weight of a cell.
   double tv_weight = 0.03;
-  int tv_steps = 9;
   double step_s = 0.5;            // force timeline step
-  double min_window_s = 30.0;     // windows between speed rows at least this long ...
+  double min_window_s = 60.0;     // windows between speed rows at least this long ...
   double max_window_s = 240.0;    // ... and at most this long
   double min_speed_kmh = 10.0;    // slower rows are not used (start-up, stopping)
   double locotrol_delay_s = 2.5;  // slave radio delay when the train has none

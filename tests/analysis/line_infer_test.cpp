@@ -195,6 +195,8 @@ Accuracy accuracy(const InferredLine& l, const store::LineDef& truth, double bin
       mt += true_equivalent_permille(truth, x);
     }
     const double e = (mi - mt) / n;
+    if (std::abs(e) > 2.0)
+      std::printf("  bin %.1f km: inferred %.2f, true %.2f permille\n", b0 / 1000.0, mi / n, mt / n);
     ss += e * e;
     a.worst = std::max(a.worst, std::abs(e));
     ++a.bins;
@@ -202,6 +204,103 @@ Accuracy accuracy(const InferredLine& l, const store::LineDef& truth, double bin
   a.rms = a.bins ? std::sqrt(ss / a.bins) : 0.0;
   a.km = a.bins * bin_m / 1000.0;
   return a;
+}
+
+struct Profile {
+  engine::LineProfile line;
+  KmPostFrame frame;
+};
+Profile profile_of(const store::LineDef& d) {
+  const store::TravelProfile t = store::to_travel(d);
+  return {store::to_engine_profile(t),
+          {t.origin_km * 1000.0, t.direction == store::KmDirection::kIncreasing ? 1 : -1}};
+}
+
+// The long downgrades of the inferred line match the true line's within 1 km
+// at each end (8 trips of 4 drivers), on every test line.
+TEST_F(LineInfer, LongDowngradeScenesWithinOneKilometre) {
+  ASSERT_TRUE(ok_) << "ltdscore generate failed";
+  for (const auto& f : fleets_) {
+    SCOPED_TRACE(f->spec.line);
+    const auto in = f->input(8);
+    const store::LineDef inferred = store::to_line_def(infer_line(in), "", "t");
+    const Profile pi = profile_of(inferred), pt = profile_of(f->truth);
+    const auto si = detect_long_downgrades(pi.line, "inferred", pi.frame);
+    const auto st = detect_long_downgrades(pt.line, "true", pt.frame);
+    ASSERT_EQ(si.size(), st.size());
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      std::printf("%s scene %zu: A %.3f / %.3f km, exit %.3f / %.3f km (inferred / true)\n",
+                  f->spec.line.c_str(), i, si[i].from_km_post_m / 1000, st[i].from_km_post_m / 1000,
+                  si[i].to_km_post_m / 1000, st[i].to_km_post_m / 1000);
+      EXPECT_NEAR(si[i].from_km_post_m, st[i].from_km_post_m, 1000.0);
+      EXPECT_NEAR(si[i].to_km_post_m, st[i].to_km_post_m, 1000.0);
+    }
+  }
+}
+
+// Scene passages reconstructed on the inferred line (8 trips) keep the true
+// line's must-holds within twice their tolerance: mean speed error ≤ 2 ×
+// 0.5 km/h, both coupler-force peaks within 2 × 15 % of the generator's truth
+// (two trips per line, drivers 1043 and 3302, with their formations as in
+// GeneratedFleet.ReconstructsGeneratedTrips). The passage is the true
+// scene's [A, exit] (the truth's extremes are over it; where the inferred
+// line puts the scene is the test above), the forces rest on the inferred
+// grades.
+int expect_reconstruction_within_twice_the_tolerance(const Fleet* f) {
+  int checked = 0;
+  {
+    SCOPED_TRACE(f->spec.line);
+    const auto in = f->input(8);
+    const store::LineDef inferred = store::to_line_def(infer_line(in), "", "t");
+    const Profile pi = profile_of(inferred), pt = profile_of(f->truth);
+    const auto true_scenes = detect_long_downgrades(pt.line, f->spec.line, pt.frame);
+    for (std::size_t k : {0u, 2u}) {
+      const Trip& t = *f->trips[k];
+      SCOPED_TRACE(t.name);
+      engine::TrainSetup setup;
+      setup.consist = engine::parse_formation(t.truth["formation"].get<std::string>(),
+                                              engine::Catalogue::builtin());
+      const ControlTimeline tl = build_timeline(t.parsed.header, t.parsed.rows);
+      for (const auto& ts : t.truth["scenes"]) {
+        const Scene* truth_scene = nullptr;
+        for (const auto& sc : true_scenes)
+          if (sc.id == ts["id"]) truth_scene = &sc;
+        EXPECT_NE(truth_scene, nullptr) << ts["id"];
+        if (!truth_scene) continue;
+        Scene sc = *truth_scene;  // the same km posts, in the inferred line's frame
+        sc.from_m = pi.frame.to_position_m(sc.from_km_post_m);
+        sc.to_m = pi.frame.to_position_m(sc.to_km_post_m);
+        const ScenePassage passage = find_passage(tl, sc, pi.frame);
+        if (!passage.complete) continue;
+        const SceneReconstruction r = reconstruct_scene(tl, sc, passage, pi.frame, setup, pi.line);
+        EXPECT_TRUE(r.ok) << r.error;
+        if (!r.ok) continue;
+        const double t_ten = ts["max_tensile_coupler_force"]["force_kn"].get<double>();
+        const double t_com = ts["max_compressive_coupler_force"]["force_kn"].get<double>();
+        std::printf("%s %s: speed error %.2f km/h, tensile %.0f / %.0f kN, compressive %.0f / "
+                    "%.0f kN (inferred line / truth)\n",
+                    t.name.c_str(), sc.id.c_str(), r.speed_error_mean_kmh, r.max_tensile.force_kn,
+                    t_ten, r.max_compressive.force_kn, t_com);
+        EXPECT_LE(r.speed_error_mean_kmh, 2 * 0.5);
+        EXPECT_NEAR(r.max_tensile.force_kn, t_ten, 2 * 0.15 * std::abs(t_ten));
+        EXPECT_NEAR(r.max_compressive.force_kn, t_com, 2 * 0.15 * std::abs(t_com));
+        ++checked;
+      }
+    }
+  }
+  return checked;
+}
+TEST_F(LineInfer, ReconstructionOnInferredLinesBAndCWithinTwiceTheTolerance) {
+  ASSERT_TRUE(ok_) << "ltdscore generate failed";
+  EXPECT_GE(expect_reconstruction_within_twice_the_tolerance(&fleet("b")), 2);
+  EXPECT_GE(expect_reconstruction_within_twice_the_tolerance(&fleet("c")), 4);
+}
+// NOT MET yet on line A (its grades are not within the must-hold either):
+// speed errors 0.30-0.57 km/h and tensile peaks within 11 %, but one
+// compressive peak 31 % low (-385 / -556 kN, trip 3 on the 4 km scene).
+TEST_F(LineInfer, DISABLED_ReconstructionOnInferredLineAWithinTwiceTheTolerance) {
+  ASSERT_TRUE(ok_) << "ltdscore generate failed";
+  EXPECT_GE(expect_reconstruction_within_twice_the_tolerance(&fleet("a")), 4);
 }
 
 // The grade must-hold on one fleet's first 8 trips (4 drivers).
@@ -226,17 +325,42 @@ TEST_F(LineInfer, LineBGradesWithinOnePermilleRms) {
   ASSERT_TRUE(ok_) << "ltdscore generate failed";
   expect_grades_within_must_hold(fleet("b"));
 }
-// NOT MET yet (docs/line-infer.md "Status"): infer-c (HXD1 + 50 C80) is at
-// RMS 0.73 / worst 3.4 permille; infer-a (2 x HXD1 + 210 C80, 2.5 km train)
-// at RMS 8.8 / worst 36 permille: the TV weight BIC picks is too small for
-// the long train's correlated residuals. Run with --gtest_also_run_disabled_tests.
-TEST_F(LineInfer, DISABLED_LineCGradesWithinOnePermilleRms) {
+// infer-c (24 km, ±13 ‰, HXD1 + 50 C80, 620 m): met.
+TEST_F(LineInfer, LineCGradesWithinOnePermilleRms) {
   ASSERT_TRUE(ok_) << "ltdscore generate failed";
   expect_grades_within_must_hold(fleet("c"));
 }
+// NOT MET yet (docs/line-infer.md "Status"): infer-a (2 x HXD1 + 210 C80, a
+// 2.5 km train) is at RMS 1.1 / worst 4.2 permille with 8 trips: grade breaks
+// come out ~250 m early and smeared, and the last 2 km before the final stop
+// (seen only while braking to it) are off by up to 3 permille. Run with
+// --gtest_also_run_disabled_tests.
 TEST_F(LineInfer, DISABLED_LineAGradesWithinOnePermilleRms) {
   ASSERT_TRUE(ok_) << "ltdscore generate failed";
   expect_grades_within_must_hold(fleet("a"));
+}
+
+// Accuracy against the number of trips (docs/line-infer.md table): 1, 2, 4,
+// 8, 16 trips of line A; 16 must be no worse than 4.
+TEST_F(LineInfer, AccuracyGrowsWithTrips) {
+  ASSERT_TRUE(ok_) << "ltdscore generate failed";
+  const Fleet& f = fleet("a");
+  ASSERT_EQ(f.trips.size(), 16u);
+  double rms4 = 0, rms16 = 0;
+  for (std::size_t n : {1u, 2u, 4u, 8u, 16u}) {
+    LineInferOptions o;
+    o.min_trips = 1;
+    o.min_trips_per_cell = 1;  // one trip must give a profile for the table
+    const auto in = f.input(n);
+    const InferredLine l = infer_line(in, o);
+    const Accuracy a = accuracy(l, f.truth);
+    double se = 0;
+    for (const auto& s : l.sections) se = std::max(se, s.se_permille);
+    std::printf("| %zu | %d | %.1f | %.2f | %.2f | %.2f |\n", n, l.drivers, a.km, a.rms, a.worst, se);
+    if (n == 4) rms4 = a.rms;
+    if (n == 16) rms16 = a.rms;
+  }
+  EXPECT_LE(rms16, rms4);
 }
 
 TEST_F(LineInfer, TooFewTripsSaysHowManyAreMissing) {
