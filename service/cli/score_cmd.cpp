@@ -14,6 +14,7 @@
 
 #include "engine/consist.h"
 #include "service/cli/command.h"
+#include "service/store/line_inference.h"
 #include "service/store/scoring_batch.h"
 #include "service/store/text_parse.h"
 
@@ -28,6 +29,8 @@ struct Opts {
   std::vector<std::string> profiles;
   int jobs = 1;
   bool rebuild = false, refresh_only = false, json = false, quiet = false;
+  bool infer_lines = false;
+  std::int64_t reinfer_after = 4;
   std::int64_t stop_after = 0;
   int trip_delay_ms = 0;
 };
@@ -124,9 +127,25 @@ int run(const Opts& o) {
     };
   }
   Store store(o.db, Store::Mode::kMustExist);
+  nlohmann::json inferred = nlohmann::json::array();
+  if (o.infer_lines && !o.refresh_only) {
+    // Before the batch: a new or re-inferred profile changes the parameter
+    // hash, so the batch below analyses the route's trips on it.
+    InferLinesOptions io;
+    io.reinfer_min_new = o.reinfer_after;
+    for (const InferLinesResult& r : infer_missing_lines(store.db(), io)) {
+      if (!o.quiet)
+        std::fprintf(stderr, "infer-lines: route %s: %s: %s\n", r.route.c_str(), r.action.c_str(),
+                     r.message.c_str());
+      inferred.push_back({{"route", r.route}, {"action", r.action}, {"message", r.message},
+                          {"new_trips", r.new_trips}});
+    }
+  }
   const BatchSummary s = run_batch(store, b);
   if (o.json) {
-    std::cout << summary_json(s).dump() << "\n";
+    nlohmann::json j = summary_json(s);
+    if (o.infer_lines) j["infer_lines"] = inferred;
+    std::cout << j.dump() << "\n";
   } else {
     for (const auto& [id, err] : s.failures) std::cout << "failed\ttrip " << id << "\t" << err << "\n";
     for (const auto& [id, why] : s.quarantined)
@@ -189,6 +208,14 @@ ltd::cli::Command reg{
       app.add_option("--trip-delay-ms", o->trip_delay_ms,
                      "Sleep after each trip (testing kill and resume)")
           ->group("");
+      app.add_flag("--infer-lines", o->infer_lines,
+                   "First infer a line profile for every route without a surveyed one, and "
+                   "infer again when enough new trips arrived (docs/line-infer.md)");
+      app.add_option("--reinfer-after", o->reinfer_after,
+                     "With --infer-lines: at least this many new trips (and half the trips "
+                     "the profile rests on) before inferring again")
+          ->check(CLI::Range(std::int64_t{1}, std::int64_t{1000000}))
+          ->capture_default_str();
       app.add_flag("--json", o->json, "JSON summary on stdout");
       app.add_flag("-q,--quiet", o->quiet, "No progress on stderr");
       app.footer(

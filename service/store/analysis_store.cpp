@@ -170,6 +170,24 @@ nlohmann::json analysis_parameters(Connection& db, const std::string& engine_ver
           {"formation_override", context.formation}};
 }
 
+// The profile a trip's analysis used, as stored with it: name, version, id,
+// and for an inferred profile how many trips its grades rest on and their
+// largest standard error (docs/line-infer.md).
+static nlohmann::json line_used_json(const StoredLine& l) {
+  nlohmann::json j{{"name", l.def.name},
+                   {"version", l.version},
+                   {"id", l.id},
+                   {"sha256", l.sha256},
+                   {"inferred", l.def.inferred.has_value()}};
+  if (l.def.inferred) {
+    double se = 0.0;
+    for (const auto& g : l.def.grades) se = std::max(se, g.permille_se.value_or(0.0));
+    j["inferred_from_trips"] = l.def.inferred->trips;
+    j["max_permille_se"] = se;
+  }
+  return j;
+}
+
 TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
                                 const TripContextOptions& context,
                                 const analysis::AnalysisOptions& options) {
@@ -216,6 +234,8 @@ TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
   if (ctx.line) {
     out.line_name = ctx.line->def.name;
     out.line_version = ctx.line->version;
+    out.line_id = ctx.line->id;
+    out.line_inferred = ctx.line->def.inferred.has_value();
   }
   out.consist_source = ctx.consist_source;
   out.consist_note = ctx.consist_note;
@@ -245,7 +265,11 @@ TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
   for (const auto& s : out.analysis->scenes)
     if (s.reconstruction) out.reconstruction_s += s.reconstruction->wall_s;
   t0 = Clock::now();
-  out.analysis_json = nlohmann::json(*out.analysis).dump();
+  {
+    nlohmann::json j = *out.analysis;
+    if (ctx.line) j["line"] = line_used_json(*ctx.line);  // which profile the forces rest on
+    out.analysis_json = j.dump();
+  }
   out.serialize_s = seconds_since(t0);
   out.ok = true;
   return out;
@@ -257,8 +281,8 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
     Statement st = db.prepare(
         "INSERT INTO trip_analyses (run_id, trip_id, status, error, driver_id, train_class, "
         "line_name, line_version, consist_source, consist_note, applications, scenes, "
-        "violations, f_cmax_kn, w_t_kwh, analysis_s, analysis) VALUES (?1, ?2, ?3, ?4, ?5, ?6, "
-        "?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)");
+        "violations, f_cmax_kn, w_t_kwh, analysis_s, analysis, line_id, line_inferred) VALUES "
+        "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19)");
     const bool quarantined = !o.ok && !o.quarantine.empty();
     st.bind(1, run_id).bind(2, o.trip_id).bind(3, o.ok ? "ok" : quarantined ? "quarantined" : "failed");
     if (quarantined) st.bind(17, o.analysis_json);
@@ -269,6 +293,8 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
     st.bind(5, o.driver_id);
     if (!o.line_name.empty()) st.bind(7, o.line_name);
     st.bind(8, o.line_version);
+    st.bind(18, o.line_id);
+    if (o.line_id) st.bind(19, static_cast<std::int64_t>(o.line_inferred ? 1 : 0));
     st.bind(9, o.consist_source);
     if (!o.consist_note.empty()) st.bind(10, o.consist_note);
     bind_real(st, 16, o.analysis_s);

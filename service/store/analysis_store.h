@@ -45,6 +45,8 @@ struct TripOutcome {
   std::optional<std::string> driver_id;
   std::string line_name;
   std::optional<std::int64_t> line_version;
+  std::optional<std::int64_t> line_id;  // lines.id of the profile used (schema 0009)
+  bool line_inferred = false;            // that profile is inferred (docs/line-infer.md)
   std::string consist_source = "none", consist_note;
   std::optional<analysis::TripAnalysis> analysis;
   std::string analysis_json;  // to_json(*analysis).dump(), "" when failed

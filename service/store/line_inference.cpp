@@ -116,8 +116,11 @@ RouteInference infer_route(Connection& db, const InferRouteOptions& o) {
 }
 
 LineImport import_inference(Connection& db, const RouteInference& r) {
-  Transaction tx(db);
+  // The version first (its own transaction), then the record of the
+  // inference. A crash between the two leaves the version without its record:
+  // the next --infer-lines then counts every trip as new and infers again.
   LineImport imp = import_line(db, r.def);
+  Transaction tx(db);
   nlohmann::json ids = r.trip_ids;
   nlohmann::json summary = r.line;
   Statement st = db.prepare(
@@ -157,6 +160,59 @@ std::int64_t trips_after(Connection& db, const std::string& route, std::int64_t 
   st.bind(1, route).bind(2, after);
   st.step();
   return st.int64(0);
+}
+
+std::vector<InferLinesResult> infer_missing_lines(Connection& db, const InferLinesOptions& o) {
+  std::vector<InferLinesResult> out;
+  for (const RouteTrips& rt : routes_with_trips(db)) {
+    InferLinesResult r;
+    r.route = rt.route;
+    const std::optional<StoredLine> line = latest_line_for_route(db, rt.route);
+    std::string name;
+    bool again = false;
+    if (line && !line->def.inferred) {
+      r.action = "surveyed";
+      r.message = line->def.name;
+      out.push_back(r);
+      continue;
+    }
+    if (line) {
+      const std::optional<StoredInference> last = latest_inference(db, rt.route);
+      const std::int64_t since = last ? last->max_trip_id : 0;
+      r.new_trips = trips_after(db, rt.route, since);
+      const std::int64_t basis = last ? last->trips : line->def.inferred->trips;
+      const auto needed = std::max<std::int64_t>(
+          o.reinfer_min_new,
+          static_cast<std::int64_t>(std::ceil(o.reinfer_fraction * static_cast<double>(basis))));
+      if (r.new_trips < needed) {
+        r.action = "up_to_date";
+        r.message = line->def.name + " version " + std::to_string(line->version) + ": " +
+                    std::to_string(r.new_trips) + " new trips, " + std::to_string(needed) +
+                    " needed to infer again";
+        out.push_back(r);
+        continue;
+      }
+      name = line->def.name;
+      again = true;
+    }
+    InferRouteOptions io;
+    io.route = rt.route;
+    io.name = name;
+    io.estimator = o.estimator;
+    try {
+      const RouteInference inf = infer_route(db, io);
+      const LineImport imp = import_inference(db, inf);
+      r.action = again ? "reinferred" : "inferred";
+      r.message = inf.def.name + " version " + std::to_string(imp.version) + " from " +
+                  std::to_string(inf.trip_ids.size()) + " trips" +
+                  (imp.duplicate ? " (unchanged)" : "");
+    } catch (const analysis::LineInferError& e) {
+      r.action = "too_few";
+      r.message = e.what();
+    }
+    out.push_back(r);
+  }
+  return out;
 }
 
 }  // namespace ltd::store

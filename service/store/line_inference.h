@@ -64,4 +64,21 @@ std::vector<RouteTrips> routes_with_trips(Connection& db);
 // Trips of a route stored after trip id `after`.
 std::int64_t trips_after(Connection& db, const std::string& route, std::int64_t after);
 
+// The nightly batch's step (`ltdscore score --infer-lines`): every route with
+// stored trips and no surveyed profile gets an inferred one, and an inferred
+// one is inferred again once enough new trips arrived: at least
+// reinfer_min_new trips and reinfer_fraction of the trips it rests on.
+struct InferLinesOptions {
+  std::int64_t reinfer_min_new = 4;
+  double reinfer_fraction = 0.5;
+  analysis::LineInferOptions estimator;
+};
+struct InferLinesResult {
+  std::string route;
+  std::string action;  // "inferred" | "reinferred" | "up_to_date" | "surveyed" | "too_few"
+  std::string message;  // the reason (too_few), or the imported name and version
+  std::int64_t new_trips = 0;
+};
+std::vector<InferLinesResult> infer_missing_lines(Connection& db, const InferLinesOptions& o);
+
 }  // namespace ltd::store
