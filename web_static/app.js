@@ -544,6 +544,12 @@ async function pageTrip(id, mount) {
     fact('fact_route', T.route ?? t('none')),
     an.train ? fact('fact_class', h('span', { title: an.train.basis || '' }, t(`class_${an.train.class}`))) : null,
     FZ ? fact('fact_forces', noForces ? h('span', { class: 'no-forces' }, FZ.reason) : t('forces_ok')) : null,
+    // Forces that rest on a line profile inferred from the records (docs/line-infer.md).
+    an.line_profile && an.line_profile.inferred
+      ? fact('fact_line', h('span', { class: 'inferred-line' }, t('line_inferred_note', {
+        name: an.line_profile.name, version: an.line_profile.version,
+        trips: an.line_profile.inferred_from_trips, se: num(an.line_profile.max_permille_se, 2) })))
+      : null,
     fact('fact_analysis', an.status === 'ok' ? t('status_ok') : (an.status ?? t('none'))),
     fact('fact_run', an.run_id ?? t('none')),
     fact('fact_engine', an.engine_version ?? t('none')),

@@ -116,7 +116,8 @@ json trip_detail(store::Connection& db, std::int64_t id) {
       "SELECT ca.run_id, ca.status, ca.error, r.engine_version, ca.consist_source, "
       "ca.consist_note, ca.line_name, json_extract(ca.analysis, '$.train'), "
       "json_extract(ca.analysis, '$.forces'), json_extract(ca.analysis, '$.timeline.standstill_tests'), "
-      "json_extract(ca.analysis, '$.timeline.charging') FROM current_trip_analyses ca JOIN "
+      "json_extract(ca.analysis, '$.timeline.charging'), json_extract(ca.analysis, '$.line') "
+      "FROM current_trip_analyses ca JOIN "
       "analysis_runs r ON r.id = ca.run_id WHERE ca.trip_id = ?1");
   a.bind(1, id);
   // Parts of the stored analysis JSON (null when absent, e.g. a failed trip).
@@ -130,7 +131,10 @@ json trip_detail(store::Connection& db, std::int64_t id) {
                        {"consist_note", column_json(a, 5)},
                        {"line", column_json(a, 6)},     {"train", stored_json(7)},
                        {"forces", stored_json(8)},      {"standstill_tests", stored_json(9)},
-                       {"charging", stored_json(10)}};
+                       {"charging", stored_json(10)},
+                       // the profile the forces rest on: {name, version, id, sha256,
+                       // inferred, inferred_from_trips, max_permille_se} (docs/line-infer.md)
+                       {"line_profile", stored_json(11)}};
   } else {
     out["analysis"] = {{"status", "unscored"}};
   }
