@@ -473,26 +473,43 @@ void assemble(Problem& pb, const LineInferOptions& o) {
   }
 }
 
+// The quadratic penalty of one IRLS step: Dᵀ diag(u) D over neighbouring
+// cells (u = λ / |ΔG|) plus the priors of the trip scales (and a whisper on
+// the cells, so a cell no window sees stays determined).
+SpMat penalty(const Problem& pb, const std::vector<double>& u) {
+  const int np = pb.nparams(), nc = pb.ncells;
+  std::vector<Triplet> t;
+  for (int c = 0; c + 1 < nc; ++c) {
+    const double w = u[static_cast<std::size_t>(c)];
+    t.emplace_back(c, c, w);
+    t.emplace_back(c + 1, c + 1, w);
+    t.emplace_back(c, c + 1, -w);
+    t.emplace_back(c + 1, c, -w);
+  }
+  for (int i = 0; i < np; ++i) t.emplace_back(i, i, pb.prior[i] + (i < nc ? 1e-6 : 0.0));
+  SpMat R(np, np);
+  R.setFromTriplets(t.begin(), t.end());
+  return R;
+}
+
+// The IRLS weights of a TV fit x: λ / sqrt(ΔG² + ε²).
+std::vector<double> tv_weights(const Eigen::VectorXd& x, int nc, double lambda) {
+  constexpr double kEps = 0.05;  // ‰: the TV kink is smoothed below this
+  std::vector<double> u(static_cast<std::size_t>(std::max(nc - 1, 0)));
+  for (int c = 0; c + 1 < nc; ++c)
+    u[static_cast<std::size_t>(c)] = lambda / std::sqrt(std::pow(x[c + 1] - x[c], 2) + kEps * kEps);
+  return u;
+}
+
 // Total-variation fit on the fine grid by iteratively reweighted least squares.
 Eigen::VectorXd tv_fit(const Problem& pb, double lambda, double* df = nullptr) {
   const int np = pb.nparams(), nc = pb.ncells;
   Eigen::VectorXd x = Eigen::VectorXd::Zero(np);
   std::vector<double> u(static_cast<std::size_t>(std::max(nc - 1, 0)), lambda);  // first pass: quadratic
-  constexpr double kEps = 0.05;  // ‰: the TV kink is smoothed below this
   Eigen::SimplicialLDLT<SpMat> solver;
   bool analysed = false;
   for (int it = 0; it < 12; ++it) {
-    std::vector<Triplet> t;
-    for (int c = 0; c + 1 < nc; ++c) {
-      const double w = u[static_cast<std::size_t>(c)];
-      t.emplace_back(c, c, w);
-      t.emplace_back(c + 1, c + 1, w);
-      t.emplace_back(c, c + 1, -w);
-      t.emplace_back(c + 1, c, -w);
-    }
-    for (int i = 0; i < np; ++i) t.emplace_back(i, i, pb.prior[i] + (i < nc ? 1e-6 : 0.0));
-    SpMat R(np, np);
-    R.setFromTriplets(t.begin(), t.end());
+    const SpMat R = penalty(pb, u);
     SpMat M = pb.H + R;
     if (!analysed) {
       solver.analyzePattern(M);
@@ -503,22 +520,11 @@ Eigen::VectorXd tv_fit(const Problem& pb, double lambda, double* df = nullptr) {
     Eigen::VectorXd nx = solver.solve(pb.g);
     const double change = (nx - x).head(nc).cwiseAbs().maxCoeff();
     x = nx;
-    for (int c = 0; c + 1 < nc; ++c)
-      u[static_cast<std::size_t>(c)] = lambda / std::sqrt(std::pow(x[c + 1] - x[c], 2) + kEps * kEps);
+    u = tv_weights(x, nc, lambda);
     if (it > 2 && change < 0.01) break;
   }
   if (df) {  // effective degrees of freedom: trace of (H + R)⁻¹ H at the last weights
-    std::vector<Triplet> t;
-    for (int c = 0; c + 1 < nc; ++c) {
-      const double w = u[static_cast<std::size_t>(c)];
-      t.emplace_back(c, c, w);
-      t.emplace_back(c + 1, c + 1, w);
-      t.emplace_back(c, c + 1, -w);
-      t.emplace_back(c + 1, c, -w);
-    }
-    for (int i = 0; i < np; ++i) t.emplace_back(i, i, pb.prior[i] + (i < nc ? 1e-6 : 0.0));
-    SpMat R(np, np);
-    R.setFromTriplets(t.begin(), t.end());
+    const SpMat R = penalty(pb, u);
     const Eigen::MatrixXd M = Eigen::MatrixXd(SpMat(pb.H + R));
     const Eigen::MatrixXd Hd = Eigen::MatrixXd(pb.H);
     *df = Eigen::LDLT<Eigen::MatrixXd>(M).solve(Hd).trace();
@@ -577,18 +583,7 @@ struct Posterior {
 Posterior posterior(const Problem& pb, const Eigen::VectorXd& fine, double lambda,
                     const std::vector<int>& start) {
   const int np = pb.nparams(), nc = pb.ncells, k = static_cast<int>(start.size());
-  constexpr double kEps = 0.05;
-  std::vector<Triplet> t;
-  for (int c = 0; c + 1 < nc; ++c) {
-    const double w = lambda / std::sqrt(std::pow(fine[c + 1] - fine[c], 2) + kEps * kEps);
-    t.emplace_back(c, c, w);
-    t.emplace_back(c + 1, c + 1, w);
-    t.emplace_back(c, c + 1, -w);
-    t.emplace_back(c + 1, c, -w);
-  }
-  for (int i = 0; i < np; ++i) t.emplace_back(i, i, pb.prior[i] + (i < nc ? 1e-6 : 0.0));
-  SpMat R(np, np);
-  R.setFromTriplets(t.begin(), t.end());
+  const SpMat R = penalty(pb, tv_weights(fine, nc, lambda));
   SpMat M = pb.H + R;
   Eigen::SimplicialLDLT<SpMat> solver(M);
   Posterior p;

@@ -13,7 +13,8 @@
 // * accuracy grows with trips (1, 2, 4, 8, 16; 16 no worse than 4);
 // * too few usable stretches: LineInferError saying what is missing.
 //
-// The fleets are generated once per run (about 30 s of CPU on two threads).
+// The fleets are generated once per ltdscore binary into a cache directory
+// in the temp dir (about 30 s of CPU on two threads; every test reuses it).
 // LTD_LINE_INFER_DIR=DIR reuses fleets generated earlier into DIR/a, DIR/b,
 // DIR/c with the commands of fleet_specs() (opt-in, for development).
 #include <gtest/gtest.h>
@@ -28,6 +29,8 @@
 #include <sstream>
 #include <string>
 #include <unistd.h>
+
+#include <functional>
 
 #include "engine/analysis/line_infer.h"
 #include "engine/analysis/trip_analysis.h"
@@ -98,21 +101,45 @@ class LineInfer : public ::testing::Test {
   static void SetUpTestSuite() {
     const char* env = std::getenv("LTD_LINE_INFER_DIR");
     external_ = env && *env;
-    root_ = external_ ? fs::path(env)
-                      : fs::temp_directory_path() / ("ltd_line_infer_" + std::to_string(::getpid()));
+    if (external_) {
+      root_ = env;
+    } else {
+      // ctest runs every test in its own process: the fleets are generated
+      // once per ltdscore binary (its size and time in the name) into a
+      // cache directory, written under a temporary name and renamed.
+      const auto bin = fs::path(LTDSCORE_BIN);
+      std::string specs;  // and the fleets' lines and options
+      for (const FleetSpec& s : fleet_specs())
+        specs += s.formation + std::to_string(s.trips) +
+                 slurp(fs::path(LTD_SOURCE_DIR) / "tests/fixtures/lines" / (s.line + ".json"));
+      const auto stamp = std::to_string(fs::file_size(bin)) + "_" +
+                         std::to_string(fs::last_write_time(bin).time_since_epoch().count()) +
+                         "_" + std::to_string(std::hash<std::string>{}(specs));
+      root_ = fs::temp_directory_path() / ("ltd_line_infer_fleets_" + stamp);
+      if (!fs::exists(root_ / "complete")) {
+        const fs::path tmp = root_.string() + ".tmp" + std::to_string(::getpid());
+        fs::remove_all(tmp);
+        for (const FleetSpec& s : fleet_specs()) {
+          const fs::path line =
+              fs::path(LTD_SOURCE_DIR) / "tests/fixtures/lines" / (s.line + ".json");
+          const std::string cmd = std::string(LTDSCORE_BIN) + " generate --line " +
+                                  line.string() + " --formation '" + s.formation +
+                                  "' --drivers 4 --trips " + std::to_string(s.trips) +
+                                  " --threads 2 --quiet --out " + (tmp / s.key).string();
+          if (std::system(cmd.c_str()) != 0) {
+            ok_ = false;
+            return;
+          }
+        }
+        std::ofstream(tmp / "complete") << "ok\n";
+        std::error_code ec;
+        fs::rename(tmp, root_, ec);  // another process may have finished first
+        if (ec) fs::remove_all(tmp);
+      }
+    }
     for (const FleetSpec& s : fleet_specs()) {
       const fs::path line = fs::path(LTD_SOURCE_DIR) / "tests/fixtures/lines" / (s.line + ".json");
       const fs::path dir = root_ / s.key;
-      if (!external_) {
-        const std::string cmd = std::string(LTDSCORE_BIN) + " generate --line " + line.string() +
-                                " --formation '" + s.formation + "' --drivers 4 --trips " +
-                                std::to_string(s.trips) + " --threads 2 --quiet --out " +
-                                dir.string();
-        if (std::system(cmd.c_str()) != 0) {
-          ok_ = false;
-          return;
-        }
-      }
       auto f = std::make_unique<Fleet>();
       f->spec = s;
       f->truth = store::parse_line_json(slurp(line), line.string());
@@ -140,10 +167,7 @@ class LineInfer : public ::testing::Test {
     }
     ok_ = true;
   }
-  static void TearDownTestSuite() {
-    fleets_.clear();
-    if (!external_) fs::remove_all(root_);
-  }
+  static void TearDownTestSuite() { fleets_.clear(); }
   static const Fleet& fleet(const std::string& key) {
     for (const auto& f : fleets_)
       if (f->spec.key == key) return *f;
