@@ -43,8 +43,8 @@ struct RuleViolation {
   std::string scene_id;  // set for scene-level checks (coupler force)
 };
 
-// Record-only rules (everything but the coupler force), ordered by time.
-std::vector<RuleViolation> check_rules(const ControlTimeline& tl, const RuleOptions& options = {});
+// The record rules are items of the check catalogue (checks.h: run_checks,
+// check_rules); only the scene-level checks below live here.
 
 // Coupler force from the reconstruction of a scene (|F| > limit): at most one.
 std::vector<RuleViolation> check_coupler_force(const std::string& scene_id, double force_kn,

@@ -32,11 +32,18 @@ TripAnalysis analyze_trip(const TripInput& in, const AnalysisOptions& o) {
   out.train_class = in.train_class.empty() ? cohort_class(out.train) : in.train_class;
   const RuleOptions rules = rules_for_class(o.rules, out.train);
   out.timeline = build_timeline(*in.header, in.rows, o.timeline);
-  out.violations = check_rules(out.timeline, rules);
+  CheckInput ci;
+  ci.timeline = &out.timeline;
+  ci.rows = in.rows;
+  ci.header = in.header;
+  ci.train = &out.train;
+  out.checks = run_checks(ci, rules, o.checks);
   if (!in.line) {
     out.has_line = false;
     out.forces.reason = in.no_line_reason.empty() ? "no line profile" : in.no_line_reason;
     out.cycles = find_trip_cycles(out.timeline, rules.key_points);
+    set_scene_checks(out.checks, false, out.forces.reason, {});
+    out.violations = violations_of(out.checks);
     return out;
   }
   if (!in.train) {
@@ -46,6 +53,7 @@ TripAnalysis analyze_trip(const TripInput& in, const AnalysisOptions& o) {
   } else {
     out.forces.available = true;
   }
+  std::vector<SceneCheckInput> scene_checks;
   for (const Scene& sc : detect_long_downgrades(*in.line, in.line_id, in.frame, o.scenes)) {
     SceneResult r;
     r.scene = sc;
@@ -53,6 +61,10 @@ TripAnalysis analyze_trip(const TripInput& in, const AnalysisOptions& o) {
     if (!r.passage.entered) continue;
     r.cycles = find_cycles(out.timeline, sc, r.passage, in.frame, rules.key_points);
     double f_cmax = kNaN;
+    SceneCheckInput sci;
+    sci.scene_id = sc.id;
+    sci.t_s = r.passage.t_enter_s;
+    sci.km_post_m = out.timeline.km_post_at(r.passage.t_enter_s);
     if (o.reconstruct && in.train && r.passage.complete) {
       r.reconstruction = reconstruct_scene(out.timeline, sc, r.passage, in.frame, *in.train,
                                            *in.line, o.reconstruction);
@@ -62,12 +74,14 @@ TripAnalysis analyze_trip(const TripInput& in, const AnalysisOptions& o) {
             std::abs(r.reconstruction->max_compressive.force_kn) > r.reconstruction->max_tensile.force_kn
                 ? r.reconstruction->max_compressive
                 : r.reconstruction->max_tensile;
-        for (auto& v : check_coupler_force(sc.id, p.force_kn, p.t_s, p.km_post_m, rules)) {
-          out.violations.push_back(std::move(v));
-        }
+        sci.reconstructed = true;
+        for (auto& v : check_coupler_force(sc.id, p.force_kn, p.t_s, p.km_post_m, rules))
+          sci.coupler = std::move(v);
       }
     }
     r.conformance = check_conformance(out.timeline, r.passage, r.cycles, f_cmax, o.conformance);
+    sci.conformance = r.conformance;
+    scene_checks.push_back(std::move(sci));
     SceneIndicators& ind = r.indicators;
     ind.trip_id = in.trip_id;
     ind.scene_id = sc.id;
@@ -82,8 +96,8 @@ TripAnalysis analyze_trip(const TripInput& in, const AnalysisOptions& o) {
     ind.omega_m = r.conformance.omega_m;
     out.scenes.push_back(std::move(r));
   }
-  std::stable_sort(out.violations.begin(), out.violations.end(),
-                   [](const RuleViolation& a, const RuleViolation& b) { return a.t_s < b.t_s; });
+  set_scene_checks(out.checks, true, out.forces.available ? "" : out.forces.reason, scene_checks);
+  out.violations = violations_of(out.checks);
   return out;
 }
 
@@ -104,6 +118,7 @@ void to_json(nlohmann::json& j, const TripAnalysis& t) {
        {"forces", {{"available", t.forces.available},
                    {"reason", t.forces.available ? nlohmann::json() : nlohmann::json(t.forces.reason)}}},
        {"scenes", t.scenes},
+       {"checks", t.checks},
        {"violations", t.violations}};
   if (!t.has_line) j["cycles"] = t.cycles;
 }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/analysis/checks.h"
 #include "engine/analysis/key_points.h"
 #include "engine/analysis/reconstruction.h"
 #include "engine/analysis/rules.h"
@@ -40,6 +41,7 @@ struct AnalysisOptions {
   TimelineOptions timeline;
   SceneOptions scenes;
   RuleOptions rules;
+  CheckOptions checks;  // the check list's own thresholds and depot tables
   ConformanceOptions conformance;
   ReconstructionOptions reconstruction;
   TrainClassOptions train_class;
@@ -74,7 +76,10 @@ struct TripAnalysis {
   // as a cycle (D = the next running application, else the end of the
   // record). Empty when the trip has a line (the cycles are per scene).
   std::vector<BrakeCycle> cycles;
-  std::vector<RuleViolation> violations;    // record rules + reconstructed coupler force
+  // The depot check list (checks.h), catalogue order; `violations` are the
+  // hits of its fired judged items (violations_of).
+  std::vector<CheckResult> checks;
+  std::vector<RuleViolation> violations;
 };
 
 // cohort_class(classify_train(header)): "20000t" for heavy haul (gross

@@ -12,13 +12,14 @@
 
 #include "service/cli/command.h"
 #include "service/store/analysis_store.h"
+#include "service/store/checks_config.h"
 #include "service/store/store.h"
 
 namespace {
 
 struct Opts {
   std::int64_t trip_id = 0;
-  std::string db, line, formation;
+  std::string db, line, formation, checks;
   bool json = false, compute = false;
 };
 
@@ -64,6 +65,12 @@ void print_text(const nlohmann::json& out) {
               << ", W_t " << num(ind["w_t_kwh"], "kWh") << ", T_r " << num(ind["t_r_s"], "s")
               << ", omega_m " << ind["omega_m"] << "\n";
   }
+  if (a.contains("checks"))
+    for (const auto& c : a["checks"])
+      if (c["status"] == "fired")
+        std::cout << "check " << c["id"].get<std::string>() << " " << c["item"].get<std::string>()
+                  << ": fired " << c["hits"].size() << "x, first: "
+                  << c["hits"][0]["message_zh"].get<std::string>() << "\n";
   for (const auto& v : a["violations"])
     std::cout << "violation " << v["rule"].get<std::string>() << ": "
               << v["message"].get<std::string>() << "\n";
@@ -75,7 +82,16 @@ int run(const Opts& o) {
   nlohmann::json out;
   out["trip_id"] = o.trip_id;
   std::optional<CurrentAnalysis> cur;
-  if (!o.compute && o.line.empty() && o.formation.empty())
+  ltd::analysis::AnalysisOptions options;
+  if (!o.checks.empty()) {
+    try {
+      load_checks_config(o.checks, options.rules, options.checks);
+    } catch (const ChecksConfigError& e) {
+      std::cerr << "ltdscore analyze: error: " << e.what() << "\n";
+      return ltd::cli::kExitUsage;
+    }
+  }
+  if (!o.compute && o.line.empty() && o.formation.empty() && o.checks.empty())
     cur = current_analysis(store.db(), o.trip_id);
   if (cur) {
     out["source"] = "projection";
@@ -95,7 +111,7 @@ int run(const Opts& o) {
       std::cerr << "ltdscore analyze: error: no trip " << o.trip_id << " in " << o.db << "\n";
       return ltd::cli::kExitFailure;
     }
-    TripOutcome r = analyze_stored_trip(store.db(), o.trip_id, ctx);
+    TripOutcome r = analyze_stored_trip(store.db(), o.trip_id, ctx, options);
     out["source"] = "computed";
     out["stored"] = false;
     out["run_id"] = nullptr;
@@ -124,6 +140,8 @@ ltd::cli::Command reg{
       app.add_flag("--compute", o->compute, "Compute even when a current analysis is stored");
       app.add_option("--line", o->line, "Line profile name (implies --compute)");
       app.add_option("--formation", o->formation, "Formation (implies --compute)");
+      app.add_option("--checks", o->checks,
+                     "Checks config: thresholds and depot tables (implies --compute; docs/checks.md)");
       app.footer("source = \"projection\" (the trip's row of current_trip_analyses) or "
                  "\"computed\" (not stored). Exit 0 ok, 1 the trip's analysis failed, 3 no "
                  "such trip / store failure.");

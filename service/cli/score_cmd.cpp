@@ -14,6 +14,7 @@
 
 #include "engine/consist.h"
 #include "service/cli/command.h"
+#include "service/store/checks_config.h"
 #include "service/store/scoring_batch.h"
 #include "service/store/text_parse.h"
 
@@ -24,7 +25,7 @@
 namespace {
 
 struct Opts {
-  std::string db, since, shard, line, formation;
+  std::string db, since, shard, line, formation, checks;
   std::vector<std::string> profiles;
   int jobs = 1;
   bool rebuild = false, refresh_only = false, json = false, quiet = false;
@@ -93,6 +94,8 @@ int run(const Opts& o) {
   }
   try {
     if (!o.shard.empty()) std::tie(b.shard_index, b.shard_count) = parse_shard(o.shard);
+    if (!o.checks.empty())
+      load_checks_config(o.checks, b.analysis.rules, b.analysis.checks);
     // Refused before any trip is loaded (the whole-train limits, docs/scenario.md "Limits").
     if (!o.formation.empty())
       (void)ltd::engine::parse_formation(o.formation, ltd::engine::Catalogue::builtin());
@@ -176,6 +179,8 @@ ltd::cli::Command reg{
       app.add_option("--shard", o->shard,
                      "I/N: only trips with id % N == I (N processes split the work)");
       app.add_option("--line", o->line, "Line profile name for every trip (default: by route)");
+      app.add_option("--checks", o->checks,
+                     "Checks config (JSON: threshold overrides, depot tables; docs/checks.md)");
       app.add_option("--formation", o->formation,
                      "Formation for every trip (default: the trip's, else the equivalent "
                      "consist of the header)");

@@ -7,12 +7,16 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "engine/analysis/checks.h"
 #include "engine/analysis/rules.h"
 #include "engine/analysis/timeline.h"
+#include "tests/analysis/former_rules.h"
 #include "tests/analysis/trip_script.h"
 
 namespace ltd::analysis {
 namespace {
+
+using testing::former_rules;
 
 using testing::TripScript;
 
@@ -150,10 +154,11 @@ TEST(Charging, RechargeAfterAnEmergencyIsNoApplication) {
   ASSERT_EQ(tl.charging.size(), 1u);
   EXPECT_TRUE(tl.charging[0].after_emergency);
   EXPECT_DOUBLE_EQ(tl.charging[0].t_s, e.release_t_s);
-  const auto v = check_rules(tl);
+  const auto v = former_rules(check_rules(tl));
   std::vector<std::string> rules;
   for (const auto& x : v) rules.push_back(x.rule);
   // The emergency and the empty pipe while still rolling; nothing from the recharge.
+  std::sort(rules.begin(), rules.end());  // both at the emergency's row
   EXPECT_EQ(rules, (std::vector<std::string>{"emergency_application", "pipe_low_moving"}))
       << nlohmann::json(v).dump(1);
 }

@@ -236,5 +236,87 @@ TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
   EXPECT_GE(scenes_checked, 4);
 }
 
+// The depot check list on the generated fleet: every habit the generator
+// gives a driver that its truth shows acted out fires the item it should
+// (a release below the class's limit 货车低速缓解, a re-application before the
+// recharge recharge_incomplete, electric braking at full level eb_full_level),
+// an item of ours or the list fires only with its act in the truth, and the
+// steady driver fires none of the handling items.
+TEST_F(GeneratedFleet, HabitsShowAsTheirItems) {
+  ASSERT_EQ(status_, 0) << "ltdscore generate failed";
+  const DemoLine demo = demo_line();
+  int steady = 0, acted = 0;
+  for (const fs::path& record : records()) {
+    const std::string name = record.filename().string();
+    SCOPED_TRACE(name);
+    const auto truth =
+        nlohmann::json::parse(slurp(dir_ / (name.substr(0, name.rfind('.')) + ".truth.json")));
+    ingest::ParseOptions po;
+    po.file_name = name;
+    const auto parsed = ingest::parse_lkj(slurp(record), po);
+    const auto a = analyze_trip(demo.input(name, parsed));
+    auto status = [&](const std::string& id) {
+      for (const CheckResult& c : a.checks)
+        if (c.item->id == id) return std::string(to_string(c.status));
+      return std::string("absent");
+    };
+    // What the truth shows the driver did.
+    const double limit = a.train.min_release_speed_kmh;
+    bool low_release = false, early_reapply = false, full_eb = false;
+    for (const auto& c : truth["cycles"]) {
+      // 1 km/h margin: the record's release row is written on the 2 km/h speed step.
+      if (c["release_kmh"].is_number() && c["release_kmh"].get<double>() < limit - 1.0)
+        low_release = true;
+      if (c.contains("recharged_before") && c["recharged_before"].is_boolean() &&
+          !c["recharged_before"].get<bool>())
+        early_reapply = true;
+    }
+    for (const auto& op : truth["operations"])
+      if (op["kind"] == "electric_brake" && op.contains("level") && op["level"].is_number() &&
+          op["level"].get<double>() >= 0.985)
+        full_eb = true;
+    std::printf("%s (%s): release below %.0f %d -> %s, early re-application %d -> %s, full EB %d -> %s\n",
+                name.c_str(), truth["driver"]["archetype"].get<std::string>().c_str(), limit,
+                low_release, status("release_speed_low").c_str(), early_reapply,
+                status("recharge_incomplete").c_str(), full_eb, status("eb_full_level").c_str());
+    if (low_release) {
+      EXPECT_EQ(status("release_speed_low"), "fired");
+    }
+    if (early_reapply) {
+      EXPECT_EQ(status("recharge_incomplete"), "fired");
+    }
+    if (full_eb) {
+      EXPECT_EQ(status("eb_full_level"), "fired");
+    }
+    acted += low_release + early_reapply + full_eb;
+    // Nothing the driver did not do: a release the truth has above the limit + 1
+    // never fires it, and no emergency in the truth means no emergency item.
+    bool truth_emergency = false;
+    for (const auto& op : truth["operations"]) truth_emergency |= op["kind"] == "emergency";
+    if (!truth_emergency) {
+      EXPECT_EQ(status("emergency_application"), "passed");
+      EXPECT_EQ(status("pipe_low_moving"), "passed");
+    }
+    bool any_below = false;
+    for (const auto& c : truth["cycles"])
+      any_below |= c["release_kmh"].is_number() && c["release_kmh"].get<double>() < limit + 1.0;
+    if (!any_below) {
+      EXPECT_EQ(status("release_speed_low"), "passed");
+    }
+    if (truth["driver"]["archetype"].get<std::string>().rfind("steady", 0) == 0) {
+      ++steady;
+      for (const CheckResult& c : a.checks) {
+        if (std::string(c.item->group) != "handling") continue;
+        EXPECT_NE(c.status, CheckStatus::Fired)
+            << c.item->id << " fired for the steady driver: " << nlohmann::json(c).dump();
+      }
+      EXPECT_EQ(status("release_speed_low"), "passed");
+      EXPECT_EQ(status("recharge_incomplete"), "passed");
+    }
+  }
+  EXPECT_GT(steady, 0) << "the fleet has no steady driver";
+  EXPECT_GT(acted, 0) << "no habit acted out in the fleet's truth";
+}
+
 }  // namespace
 }  // namespace ltd::analysis

@@ -4,11 +4,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/analysis/checks.h"
 #include "engine/analysis/rules.h"
+#include "tests/analysis/former_rules.h"
 #include "tests/analysis/sample_trips.h"
 
 namespace ltd::analysis {
 namespace {
+
+using testing::former_rules;
 
 using testing::make_sample_trip;
 using testing::SampleTrip;
@@ -112,7 +116,7 @@ TEST(KeyPoints, ShortReleaseFailsRecharge) {
   ASSERT_EQ(c.failed.size(), 1u);
   EXPECT_EQ(c.failed[0].check, "modular.recharge");
   EXPECT_EQ(c.failed[0].cycle, 0);
-  const auto v = check_rules(a.tl);
+  const auto v = former_rules(check_rules(a.tl));
   ASSERT_EQ(v.size(), 1u);
   EXPECT_EQ(v[0].rule, "recharge_incomplete");
   EXPECT_EQ(v[0].application, 1);

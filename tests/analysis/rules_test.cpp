@@ -1,3 +1,4 @@
+#include "engine/analysis/checks.h"
 #include "engine/analysis/rules.h"
 
 #include <gtest/gtest.h>
@@ -7,9 +8,12 @@
 #include <set>
 
 #include "tests/analysis/sample_trips.h"
+#include "tests/analysis/former_rules.h"
 
 namespace ltd::analysis {
 namespace {
+
+using testing::former_rules;
 
 using ingest::HandleMode;
 using testing::make_sample_trip;
@@ -88,7 +92,7 @@ TEST(Rules, ReductionRules) {
   k.advance(30);
   k.release();
   k.advance(10);
-  auto v = check_rules(timeline(k));
+  auto v = former_rules(check_rules(timeline(k)));
   EXPECT_EQ(ids(v), (std::multiset<std::string>{"initial_reduction_low",
                                                  "cumulative_reduction_high"}));
   const auto it = std::find_if(v.begin(), v.end(),
@@ -102,7 +106,7 @@ TEST(Rules, ReductionRules) {
   f.apply(150);
   f.advance(30);
   f.release();
-  v = check_rules(timeline(f, 500));
+  v = former_rules(check_rules(timeline(f, 500)));
   ASSERT_EQ(v.size(), 1u);
   EXPECT_EQ(v[0].rule, "cumulative_reduction_high");
   EXPECT_DOUBLE_EQ(v[0].limit, 140.0);
@@ -129,7 +133,7 @@ TEST(Rules, HandleRules) {
   k.advance(20);
   k.handle(HandleMode::Idle, 0);
   k.row("过分相");  // at zero: fine
-  const auto v = check_rules(timeline(k));
+  const auto v = former_rules(check_rules(timeline(k)));
   EXPECT_EQ(ids(v), (std::multiset<std::string>{"eb_full_level", "eb_full_level",
                                                  "powering_after_release",
                                                  "neutral_section_handle"}))
@@ -171,7 +175,7 @@ TEST(Rules, SpeedAndPipeRules) {
   k.accel = -0.6;
   k.row("管压变化");
   k.advance(60);
-  const auto v = check_rules(timeline(k));
+  const auto v = former_rules(check_rules(timeline(k)));
   EXPECT_EQ(ids(v), (std::multiset<std::string>{"overspeed", "pipe_over_standard",
                                                  "dragging_brake", "emergency_application",
                                                  "pipe_low_moving"}))
