@@ -46,6 +46,8 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 # Debian ships cpp-httplib compiled, with a pkg-config file and no CMake config.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The checks export as .xlsx (docs/checks.md): Debian libxlsxwriter-dev.
+pkg_check_modules(XLSXWRITER REQUIRED IMPORTED_TARGET xlsxwriter)
 
 include(cmake/embed.cmake)
 

@@ -12,7 +12,8 @@ file(GLOB LTD_HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/*.
 if(LTD_HTTP_SOURCES)
   add_library(ltd_http STATIC ${LTD_HTTP_SOURCES})
   target_include_directories(ltd_http PUBLIC ${CMAKE_SOURCE_DIR})
-  target_link_libraries(ltd_http PUBLIC ltd_ingest ltd_store ltd_engine ltd_embedded PRIVATE PkgConfig::HTTPLIB)
+  target_link_libraries(ltd_http PUBLIC ltd_ingest ltd_store ltd_engine ltd_embedded PRIVATE PkgConfig::HTTPLIB
+                        PkgConfig::XLSXWRITER)
 endif()
 
 # ltd_gen: the synthetic-fleet generator (driver model, LKJ recording model) behind

@@ -7,7 +7,7 @@ PKGS=(
   libeigen3-dev libsqlite3-dev sqlite3 libcpp-httplib-dev nlohmann-json3-dev
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libssl-dev
   clang libclang-rt-14-dev chromium fonts-wqy-microhei wrk
-  libfreexl-dev python3-xlwt
+  libfreexl-dev python3-xlwt libxlsxwriter-dev unzip
 )
 missing=()
 for p in "${PKGS[@]}"; do

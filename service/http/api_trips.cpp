@@ -13,16 +13,6 @@ namespace {
 
 using nlohmann::json;
 
-// The trip's driver, 404 when the trip does not exist, 403 for a driver token
-// of another driver.
-void require_trip_access(store::Connection& db, const Principal& who, std::int64_t trip_id) {
-  Prepared st(db, "SELECT driver_id FROM trips WHERE id = ?1");
-  st->bind(1, trip_id);
-  if (!st->step()) throw ApiError(404, "NotFound", "no such trip");
-  if (who.role == Role::Driver && (st->is_null(0) || st->text(0) != who.driver_id))
-    throw ApiError(403, "Forbidden", "this token may not read this trip");
-}
-
 json trips_list(store::Connection& db, const ApiRequest& req, const ApiContext& ctx) {
   const std::string profile = profile_param(req, db);
   const long long limit = query_int(req, "limit", 1, ctx.config.max_page_size).value_or(50);

@@ -204,4 +204,12 @@ std::string csv_text_field(const std::string& text) {
   return out + "\"";
 }
 
+void require_trip_access(store::Connection& db, const Principal& who, std::int64_t trip_id) {
+  Prepared st(db, "SELECT driver_id FROM trips WHERE id = ?1");
+  st->bind(1, trip_id);
+  if (!st->step()) throw ApiError(404, "NotFound", "no such trip");
+  if (who.role == Role::Driver && (st->is_null(0) || st->text(0) != who.driver_id))
+    throw ApiError(403, "Forbidden", "this token may not read this trip");
+}
+
 }  // namespace ltd::http

@@ -140,4 +140,7 @@ std::string csv_text_field(const std::string& s);
 
 std::int64_t path_id(const ApiRequest& r, const std::string& name);  // 400 unless integer
 
+// 404 when the trip does not exist, 403 for a driver token of another driver.
+void require_trip_access(store::Connection& db, const Principal& who, std::int64_t trip_id);
+
 }  // namespace ltd::http

@@ -135,6 +135,7 @@ Router build_router(const ApiContext& ctx) {
   register_trip_routes(r, ctx);
   register_scene_routes(r, ctx);
   register_write_routes(r, ctx);
+  register_check_routes(r, ctx);
   return r;
 }
 

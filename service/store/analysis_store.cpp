@@ -124,6 +124,7 @@ nlohmann::json to_json(const analysis::AnalysisOptions& o) {
        {{"heavy_haul_min_cars", o.train_class.heavy_haul_min_cars},
         {"heavy_haul_min_gross_t", o.train_class.heavy_haul_min_gross_t},
         {"ordinary_min_release_speed_kmh", o.train_class.ordinary_min_release_speed_kmh}}},
+      {"checks", analysis::to_json(o.checks)},
       {"reconstruction", nlohmann::json(re)},
       {"reconstruct", o.reconstruct}};
 }
@@ -250,6 +251,58 @@ TripOutcome analyze_stored_trip(Connection& db, std::int64_t trip_id,
   out.ok = true;
   return out;
 }
+
+namespace {
+// The check list of an ok trip (schema/0008_checks.sql): one row per item,
+// one per hit.
+void write_check_rows(Connection& db, std::int64_t run_id, std::int64_t trip_id,
+                      const std::vector<analysis::CheckResult>& checks) {
+  Statement cr = db.prepare(
+      "INSERT INTO check_results (run_id, trip_id, check_id, group_id, judged, status, reason, "
+      "hits) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+  Statement ch = db.prepare(
+      "INSERT INTO check_hits (run_id, trip_id, check_id, seq, row_index, t_s, km_post_m, value, "
+      "\"limit\", unit, \"values\", message_zh, message_en, scene_id) VALUES (?1, ?2, ?3, ?4, ?5, "
+      "?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
+  for (const analysis::CheckResult& r : checks) {
+    cr.bind(1, run_id).bind(2, trip_id).bind(3, r.item->id).bind(4, r.item->group);
+    cr.bind(5, static_cast<std::int64_t>(r.item->judged ? 1 : 0));
+    cr.bind(6, analysis::to_string(r.status));
+    if (r.reason.empty())
+      cr.bind_null(7);
+    else
+      cr.bind(7, r.reason);
+    cr.bind(8, static_cast<std::int64_t>(r.hits.size()));
+    cr.run();
+    cr.reset();
+    for (std::size_t i = 0; i < r.hits.size(); ++i) {
+      const analysis::CheckHit& h = r.hits[i];
+      nlohmann::json values = nlohmann::json::object();
+      for (const auto& [k, v] : h.values) values[k] = v;
+      ch.bind(1, run_id).bind(2, trip_id).bind(3, r.item->id);
+      ch.bind(4, static_cast<std::int64_t>(i) + 1);
+      ch.bind(5, static_cast<std::int64_t>(h.row));
+      bind_real(ch, 6, h.t_s);
+      bind_real(ch, 7, h.km_post_m);
+      bind_real(ch, 8, h.value);
+      bind_real(ch, 9, h.limit);
+      if (h.unit.empty())
+        ch.bind_null(10);
+      else
+        ch.bind(10, h.unit);
+      ch.bind(11, values.dump());
+      ch.bind(12, h.message_zh);
+      ch.bind(13, h.message_en);
+      if (h.scene_id.empty())
+        ch.bind_null(14);
+      else
+        ch.bind(14, h.scene_id);
+      ch.run();
+      ch.reset();
+    }
+  }
+}
+}  // namespace
 
 void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& o) {
   Transaction tx(db);
@@ -400,6 +453,7 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
       rv.run();
       rv.reset();
     }
+    write_check_rows(db, run_id, o.trip_id, a.checks);
   }
   Statement up = db.prepare(
       "UPDATE analysis_runs SET trips_ok = trips_ok + ?2, trips_failed = trips_failed + ?3 "

@@ -1,0 +1,99 @@
+// The depot check list over HTTP (docs/api.md "Checks", docs/checks.md):
+//   GET /api/v1/checks/catalogue              every item, its group, names, rule
+//   GET /api/v1/trips/{id}/checks             one trip's items with their hits
+//   GET /api/v1/drivers/{id}/checks           a driver's counts per item (?from=&to=)
+//   GET /api/v1/checks                        fleet counts per item and driver (?from=&to=)
+//   GET /api/v1/checks.csv, /api/v1/checks.xlsx   every hit of the period, and counts
+#include "engine/analysis/checks.h"
+#include "service/http/api_util.h"
+#include "service/http/checks_export.h"
+#include "service/http/context.h"
+#include "service/store/checks_store.h"
+
+namespace ltd::http {
+namespace {
+
+using nlohmann::json;
+
+// ?from= and ?to= (YYYY-MM-DD, both days included) as a period of trip starts.
+store::Period period_param(const ApiRequest& req) {
+  store::Period p;
+  if (auto f = query_date_ms(req, "from")) p.from_ms = *f;
+  if (auto t = query_date_ms(req, "to")) p.to_ms = *t + 86400000LL;
+  if (p.from_ms && p.to_ms && *p.to_ms <= *p.from_ms)
+    throw ApiError(400, "InvalidParameter", "to: must not be before from");
+  return p;
+}
+
+std::string period_name(const ApiRequest& req) {
+  const std::string f = query_string(req, "from").value_or("start");
+  const std::string t = query_string(req, "to").value_or("end");
+  return f + "_" + t;
+}
+
+json catalogue() {
+  json groups = json::array();
+  for (const auto& g : analysis::check_groups())
+    groups.push_back({{"id", g.id}, {"zh", g.zh}, {"en", g.en}});
+  json items = json::array();
+  for (const auto& i : analysis::check_catalogue())
+    items.push_back({{"id", i.id},         {"item", i.item},       {"name_en", i.name_en},
+                     {"group", i.group},   {"source", i.source},   {"judged", i.judged},
+                     {"rule_zh", i.rule_zh}, {"rule_en", i.rule_en}});
+  return {{"groups", groups}, {"items", items}};
+}
+
+ApiResponse file_response(std::string body, const std::string& type, const std::string& name) {
+  ApiResponse r;
+  r.content_type = type;
+  r.headers["Content-Disposition"] = "attachment; filename=\"" + name + "\"";
+  r.body = std::move(body);
+  return r;
+}
+
+}  // namespace
+
+void register_check_routes(Router& r, const ApiContext& ctx) {
+  const ApiContext* c = &ctx;
+  r.add({"GET", "/api/v1/checks/catalogue", Role::Driver,
+         [](const ApiRequest&) { return json_response(catalogue()); }});
+  r.add({"GET", "/api/v1/trips/{id}/checks", Role::Driver, [c](const ApiRequest& req) {
+           const std::int64_t id = path_id(req, "id");
+           auto& db = c->reader();
+           ReadSnapshot snap(db);
+           require_trip_access(db, req.who, id);
+           return json_response(store::trip_checks(db, id));
+         }});
+  r.add({"GET", "/api/v1/drivers/{id}/checks", Role::Driver, [c](const ApiRequest& req) {
+           const std::string id = req.params.at("id");
+           require_driver_access(req.who, id);
+           const store::Period p = period_param(req);
+           auto& db = c->reader();
+           ReadSnapshot snap(db);
+           return json_response(store::driver_check_counts(db, id, p));
+         }});
+  r.add({"GET", "/api/v1/checks", Role::Analyst, [c](const ApiRequest& req) {
+           const store::Period p = period_param(req);
+           auto& db = c->reader();
+           ReadSnapshot snap(db);
+           return json_response(store::fleet_check_counts(db, p));
+         }});
+  r.add({"GET", "/api/v1/checks.csv", Role::Analyst, [c](const ApiRequest& req) {
+           const store::Period p = period_param(req);
+           auto& db = c->reader();
+           ReadSnapshot snap(db);
+           return file_response(checks_csv(db, p), "text/csv; charset=utf-8",
+                                "ltdscore-checks-" + period_name(req) + ".csv");
+         }});
+  r.add({"GET", "/api/v1/checks.xlsx", Role::Analyst, [c](const ApiRequest& req) {
+           const store::Period p = period_param(req);
+           auto& db = c->reader();
+           ReadSnapshot snap(db);
+           return file_response(
+               checks_xlsx(db, p),
+               "application/vnd.openxmlformats-officedocument.spreadsheetml.sheet",
+               "ltdscore-checks-" + period_name(req) + ".xlsx");
+         }});
+}
+
+}  // namespace ltd::http
