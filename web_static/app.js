@@ -98,6 +98,10 @@ function duration(s) {
 }
 const profileName = (p) => (has(`profile_${p}`) ? t(`profile_${p}`) : p);
 const ruleName = (id) => (has(`rule_${id}`) ? t(`rule_${id}`) : id);
+// Check-list items (docs/checks.md) carry their names: the chosen language's.
+const itemName = (c) => (getLang() === 'zh' ? c.item : c.name_en) || c.id;
+const hitMessage = (x) => (getLang() === 'zh' ? x.message_zh : x.message_en) || '';
+const groupName = (g) => (has(`group_${g}`) ? t(`group_${g}`) : g || '');
 const kpName = (n) => (has(`kp_${n}`) ? t(`kp_${n}`) : n);
 const unitName = (u) => ({ 'km/h': t('unit_kmh'), kPa: t('unit_kpa'), kN: t('unit_kn'), kWh: t('unit_kwh'), s: t('unit_s'), level: t('unit_level') }[u] || u || '');
 const link = (href, text) => h('a', { href }, text);
@@ -242,7 +246,8 @@ async function loadAllTrips(profile) {
 
 async function pageOverview(mount) {
   const profile = state.profile;
-  const [drivers, scenes, all] = await Promise.all([api('/drivers', { profile }), api('/scenes', { profile }), loadAllTrips(profile)]);
+  const [drivers, scenes, all, fleetChecks] = await Promise.all([api('/drivers', { profile }), api('/scenes', { profile }), loadAllTrips(profile),
+    api('/checks').catch((e) => { showError(e); return null; })]);
   const dl = drivers.drivers || [];
 
   const driversTable = table(t('drivers_caption'), [
@@ -339,6 +344,10 @@ async function pageOverview(mount) {
   const csv = h('a', { class: 'button', href: `api/v1/scores.csv?profile=${enc(profile)}`, download: `scores_${profile}.csv`, id: 'csv-link' },
     t('export_csv', { profile: profileName(profile) }));
   csv.addEventListener('click', (ev) => downloadWithToken(ev, csv));
+  const checksCsv = h('a', { class: 'button', href: 'api/v1/checks.csv', download: 'checks.csv', id: 'checks-csv-link' }, t('export_checks_csv'));
+  const checksXlsx = h('a', { class: 'button', href: 'api/v1/checks.xlsx', download: 'checks.xlsx', id: 'checks-xlsx-link' }, t('export_checks_xlsx'));
+  for (const a of [checksCsv, checksXlsx]) a.addEventListener('click', (ev) => downloadWithToken(ev, a));
+  const checksSection = section(t('fleet_checks_title'), fleetChecksTable(fleetChecks, dl));
 
   const ok = mount(
     h('h1', null, t('overview_title')),
@@ -348,7 +357,8 @@ async function pageOverview(mount) {
     section(t('trips_title'), form, tripsArea),
     h('div', { class: 'grid2' },
       section(t('scenes_title'), scenesTable),
-      section(t('export_title'), h('p', null, csv))));
+      section(t('export_title'), h('p', null, csv), h('p', null, checksCsv, ' ', checksXlsx))),
+    checksSection);
   if (!ok) return;
 
   // histogram: 20 bins of 0.05, stacked by driver
@@ -387,10 +397,69 @@ async function downloadWithToken(ev, a) {
   } catch (e) { showError(e); }
 }
 
+// ------------------------------------------------------------ check list
+// Fleet: one row per fired item, one column per driver (hits), docs/checks.md.
+function fleetChecksTable(fc, driverList) {
+  if (!fc) return h('p', null, t('checks_unavailable'));
+  const fired = (fc.items || []).filter((i) => i.hits > 0);
+  if (!fired.length) return h('p', null, t('checks_none_fired', { n: int(fc.trips) }));
+  const names = new Map((driverList || []).map((d) => [d.driver_id, d.driver_name]));
+  const drivers = (fc.drivers || []).filter((d) => fired.some((i) => i.by_driver && i.by_driver[d]));
+  return table(t('fleet_checks_caption', { n: int(fc.trips) }), [
+    { label: t('col_item'), value: (i) => h('span', { title: i.id }, itemName(i)) },
+    { label: t('col_group'), value: (i) => groupName(i.group) },
+    { label: t('col_hits'), value: (i) => int(i.hits), num: true },
+    { label: t('col_fired_trips'), value: (i) => `${int(i.fired_trips)} / ${int(i.evaluated_trips)}`, num: true },
+    ...drivers.map((d) => ({ label: names.get(d) ? `${names.get(d)} (${d})` : d, num: true,
+      value: (i) => { const x = i.by_driver && i.by_driver[d]; return x ? link(`#/driver/${enc(d)}`, int(x.hits)) : '·'; } })),
+  ], fired, { rowHeader: true, cls: 'checks-fleet' });
+}
+
+// Driver: counts per item over all his trips, with the trips.
+function driverChecksSection(dc) {
+  const items = (dc && dc.items) || [];
+  return section(t('driver_checks_title'), !dc ? h('p', null, t('checks_unavailable'))
+    : items.length ? table(t('driver_checks_caption', { n: int(dc.trips) }), [
+      { label: t('col_item'), value: (i) => h('span', { title: i.id }, itemName(i)) },
+      { label: t('col_group'), value: (i) => groupName(i.group) },
+      { label: t('col_rule_text'), value: (i) => (getLang() === 'zh' ? i.rule_zh : i.rule_en) || t('none') },
+      { label: t('col_hits'), value: (i) => int(i.hits), num: true },
+      { label: t('col_fired_trips'), value: (i) => `${int(i.fired_trips)} / ${int(i.evaluated_trips)}`, num: true },
+      { label: t('col_trips'), value: (i) => (i.trips || []).slice(0, 8).flatMap((x, k) => [k ? ' ' : '', tripLink(x.trip_id)]) },
+    ], items, { rowHeader: true, cls: 'checks-driver' }) : h('p', null, t('checks_none_fired', { n: int(dc.trips) })));
+}
+
+// Trip: the fired items and every hit, each hit a link to its place on the charts.
+function tripChecksSection(tc, onShow) {
+  const list = (tc && tc.checks) || [];
+  const fired = list.filter((c) => c.status === 'fired');
+  const skipped = list.filter((c) => c.status === 'skipped').length;
+  const passed = list.filter((c) => c.status === 'passed').length;
+  const rows = fired.flatMap((c) => (c.hits || []).map((x) => ({ c, x })));
+  const at = (r) => {
+    const a = h('a', { href: `#/trip/${enc(tc.trip_id)}`, class: 'hit-link', 'data-t': r.x.t_s ?? '', 'data-km': r.x.km_post_m ?? '' },
+      `${int(r.x.t_s)} s / km ${km(r.x.km_post_m)}`);
+    a.addEventListener('click', (ev) => { ev.preventDefault(); onShow(r.x); });
+    return a;
+  };
+  return section(t('trip_checks_title'),
+    h('p', { class: 'hint' }, t('trip_checks_summary', { fired: fired.length, passed, skipped })),
+    !tc ? h('p', null, t('checks_unavailable'))
+      : rows.length ? table(t('trip_checks_caption'), [
+        { label: t('col_item'), value: (r) => h('span', { title: r.c.id }, itemName(r.c)) },
+        { label: t('col_group'), value: (r) => groupName(r.c.group) },
+        { label: t('col_position'), value: at },
+        { label: t('col_value'), value: (r) => num(r.x.value), num: true },
+        { label: t('col_limit'), value: (r) => num(r.x.limit), num: true },
+        { label: t('col_message'), value: (r) => hitMessage(r.x) || t('none') },
+      ], rows, { cls: 'checks-trip' }) : h('p', null, t('trip_checks_none')));
+}
+
 // ------------------------------------------------------------------ driver
 async function pageDriver(id, mount) {
   const profile = state.profile;
-  const fb = await api(`/drivers/${enc(id)}/feedback`, { profile });
+  const [fb, dc] = await Promise.all([api(`/drivers/${enc(id)}/feedback`, { profile, lang: getLang() }),
+    api(`/drivers/${enc(id)}/checks`).catch((e) => { showError(e); return null; })]);
   const d = fb.driver || { driver_id: id };
   const trend = fb.trend || {};
   const trendEl = chartBox(t('trend_title'));
@@ -424,7 +493,7 @@ async function pageDriver(id, mount) {
 
   const viol = fb.top_violations || [];
   const violSection = section(t('violations_top_title'), viol.length ? table(t('violations_top_caption'), [
-    { label: t('col_rule'), value: (v) => h('span', { title: v.rule_id }, ruleName(v.rule_id)) },
+    { label: t('col_rule'), value: (v) => h('span', { title: v.rule_id }, v.item || ruleName(v.rule_id)) },
     { label: t('col_count'), value: (v) => int(v.count), num: true },
     { label: t('col_score_cost'), value: (v) => score(v.score_cost), num: true },
     { label: t('col_example'), value: (v) => (v.example ? [tripLink(v.example.trip_id), ' ', `km ${km(v.example.km_post_m)}: `, v.example.message || `${num(v.example.value)} / ${num(v.example.limit)}`] : t('none')) },
@@ -452,6 +521,7 @@ async function pageDriver(id, mount) {
     section(t('trend_title'), trendEl, h('p', { class: 'hint' }, t('trend_caption'))),
     sceneBlocks.map((b) => b.block),
     violSection,
+    driverChecksSection(dc),
     tripsSection);
   if (!ok) return;
 
@@ -516,8 +586,10 @@ function cyclesTable(cycles) {
 }
 
 async function pageTrip(id, mount) {
-  const [trip, series, forces] = await Promise.allSettled([
-    api(`/trips/${enc(id)}`), api(`/trips/${enc(id)}/series`, { points: 1000 }), api(`/trips/${enc(id)}/forces`)]);
+  const [trip, series, forces, checks] = await Promise.allSettled([
+    api(`/trips/${enc(id)}`), api(`/trips/${enc(id)}/series`, { points: 1000 }), api(`/trips/${enc(id)}/forces`),
+    api(`/trips/${enc(id)}/checks`)]);
+  if (checks.status === 'rejected') showError(checks.reason);
   if (trip.status === 'rejected') throw trip.reason;
   if (series.status === 'rejected') showError(series.reason);
   if (forces.status === 'rejected') showError(forces.reason);
@@ -633,12 +705,25 @@ async function pageTrip(id, mount) {
     { label: t('col_message'), value: (v) => v.message ?? t('none') },
   ], viol) : h('p', null, t('violations_none')));
 
+  const byTime = noForces && !an.line;
+  // A hit's place on the charts: zoom every trip chart around it (±2 km or ±5 min).
+  const showOnCharts = (x) => {
+    const c = charts.get('speed');
+    const centre = byTime ? (isNum(x.t_s) ? x.t_s / 60 : null) : (isNum(x.km_post_m) ? x.km_post_m / 1000 : null);
+    if (!c || centre == null) return;
+    const half = byTime ? 5 : 2;
+    c.dispatchAction({ type: 'dataZoom', startValue: centre - half, endValue: centre + half });
+    chartEls.speed.scrollIntoView({ block: 'center' });
+    chartEls.speed.dataset.focus = String(centre);
+  };
+  const checksSection = tripChecksSection(checks.status === 'fulfilled' ? checks.value : null, showOnCharts);
+
   const ok = mount(
     h('h1', null, t('trip_title', { id: T.trip_id ?? id, train: T.train_number ?? t('none') })),
-    facts, chartsSection, forcesSection, tripCyclesSection, testsSection, sceneSections, violSection);
+    facts, checksSection, chartsSection, forcesSection, tripCyclesSection, testsSection, sceneSections, violSection);
   if (!ok) return;
 
-  if (hasSeries) tripCharts(S, scenes, chartEls, noForces && !an.line);
+  if (hasSeries) tripCharts(S, scenes, chartEls, byTime);
   forceScenes.forEach((fs, i) => {
     const data = (fs.coupler_force_kn || []).map((v) => ({ value: v, itemStyle: { color: isNum(v) && v < 0 ? '#dc2626' : '#2563eb' } }));
     makeChart(forceEls[i], `forces_${i}`, {

@@ -10,6 +10,8 @@
 
 #include "service/http/api_util.h"
 #include "service/http/context.h"
+#include "engine/analysis/checks.h"
+#include "service/store/checks_store.h"
 #include "service/store/recommendations.h"
 
 namespace ltd::http {
@@ -273,8 +275,66 @@ std::string recommendation_advice(const std::string& scene_id, const std::string
          train_class + " trains: " + s + ".";
 }
 
+// An item's name and its rule in plain words in `lang` ("zh" | "en"); an id
+// the catalogue does not know is its own name.
+std::string item_name(const std::string& id, const std::string& lang) {
+  const analysis::CheckItem* i = analysis::find_check(id);
+  return !i ? id : lang == "zh" ? i->item : i->name_en;
+}
+std::string item_rule(const std::string& id, const std::string& lang) {
+  const analysis::CheckItem* i = analysis::find_check(id);
+  return !i ? std::string() : lang == "zh" ? i->rule_zh : i->rule_en;
+}
+
+std::string trip_list(const json& trips, const std::string& lang) {
+  std::string s;
+  std::size_t n = 0;
+  for (const json& t : trips) {
+    if (n == 5) {
+      s += lang == "zh" ? "等" : ", …";
+      break;
+    }
+    if (n++) s += lang == "zh" ? "、" : ", ";
+    s += std::to_string(t.get<std::int64_t>());
+  }
+  return s;
+}
+
+// The driver's most frequent fired judged items (check projections, all his
+// trips): name and rule in `lang`, hits, the trips where they happened.
+json fired_items(store::Connection& db, const std::string& driver_id, const std::string& lang,
+                 std::vector<std::string>& advice) {
+  const json counts = store::driver_check_counts(db, driver_id, {});
+  json out = json::array();
+  for (const json& i : counts["items"]) {
+    if (!i["judged"].get<bool>()) continue;
+    json trips = json::array();
+    for (const json& t : i["trips"]) trips.push_back(t["trip_id"]);
+    const std::string id = i["id"];
+    const std::int64_t hits = i["hits"];
+    out.push_back({{"id", id},
+                   {"item", item_name(id, lang)},
+                   {"rule", item_rule(id, lang)},
+                   {"hits", hits},
+                   {"fired_trips", i["fired_trips"]},
+                   {"trips", trips}});
+    if (out.size() <= 3) {
+      const std::string rule = item_rule(id, lang);
+      if (lang == "zh")
+        advice.push_back("常见项点：" + item_name(id, lang) + "（" + std::to_string(hits) +
+                         "次，趟次 " + trip_list(trips, lang) + "）。" + rule + "。");
+      else
+        advice.push_back("Frequent item: " + item_name(id, lang) + " (" + std::to_string(hits) +
+                         (hits == 1 ? " time" : " times") + ", trips " + trip_list(trips, lang) +
+                         "). " + rule + ".");
+    }
+    if (out.size() >= 10) break;
+  }
+  return out;
+}
+
 json feedback(store::Connection& db, const std::string& driver_id, const std::string& profile,
-              SceneBestCache& bests, const std::string& generation) {
+              const std::string& lang, SceneBestCache& bests, const std::string& generation) {
   auto who = db.prepare("SELECT MAX(driver_name), COUNT(*) FROM trips WHERE driver_id = ?1");
   who.bind(1, driver_id);
   who.step();
@@ -513,20 +573,31 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
       const Violation& x = *t.example;
       json example = {{"trip_id", x.trip}, {"t_s", x.t_s}, {"km_post_m", x.km_post_m},
                       {"value", x.value}, {"limit", x.limit}, {"message", x.message}};
-      tops.push_back({{"rule_id", t.rule}, {"count", t.count}, {"score_cost", num(t.cost)},
-                      {"example", example}});
+      std::set<std::int64_t> trips;
+      for (const Violation& y : by_rule[t.rule]) trips.insert(y.trip);
+      tops.push_back({{"rule_id", t.rule}, {"item", item_name(t.rule, lang)},
+                      {"rule", item_rule(t.rule, lang)}, {"count", t.count},
+                      {"score_cost", num(t.cost)}, {"trips", trips}, {"example", example}});
       if (tops.size() >= 10) break;
     }
   }
   out["top_violations"] = tops;
   if (!tops.empty()) {
     const json& t = tops.front();
-    advice.push_back("Most costly rule break: " + t["rule_id"].get<std::string>() + " (" +
-                     std::to_string(t["count"].get<std::int64_t>()) + " times)" +
-                     (t["example"].is_object() ? ", e.g. " + t["example"]["message"].get<std::string>()
-                                               : std::string()) +
-                     ".");
+    const std::string n = std::to_string(t["count"].get<std::int64_t>());
+    if (lang == "zh")
+      advice.push_back("扣分最多的项点：" + t["item"].get<std::string>() + "（" + n + "次，趟次 " +
+                       trip_list(t["trips"], lang) + "）。" + t["rule"].get<std::string>() + "。");
+    else
+      advice.push_back("Most costly rule break: " + t["item"].get<std::string>() + " (" + n +
+                       " times, trips " + trip_list(t["trips"], lang) + ")" +
+                       (t["example"].is_object()
+                            ? ", e.g. " + t["example"]["message"].get<std::string>()
+                            : std::string()) +
+                       ". " + t["rule"].get<std::string>() + ".");
   }
+  out["fired_items"] = fired_items(db, driver_id, lang, advice);
+  out["lang"] = lang;
   out["advice"] = advice;
   return out;
 }
@@ -547,12 +618,15 @@ void register_driver_routes(Router& r, const ApiContext& ctx) {
            require_driver_access(req.who, id);
            auto& db = c->reader();
            const std::string profile = profile_param(req, db);
+           const std::string lang = query_string(req, "lang").value_or("en");
+           if (lang != "en" && lang != "zh")
+             throw ApiError(400, "InvalidParameter", "lang: expected en or zh");
            // Cached answers need no read transaction of their own; one computed
            // now comes from a snapshot at least as new as `generation`.
            const std::string generation = c->fresh_generation();
-           return cache->get_or_compute(generation, id + "\n" + profile, [&] {
+           return cache->get_or_compute(generation, id + "\n" + profile + "\n" + lang, [&] {
              ReadSnapshot snap(db);
-             return json_response(feedback(db, id, profile, *bests, generation));
+             return json_response(feedback(db, id, profile, lang, *bests, generation));
            });
          }});
 }

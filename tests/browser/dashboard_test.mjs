@@ -230,6 +230,24 @@ try {
   check(ov.drivers.length > 0, `overview: ${new Set(ov.drivers).size} drivers linked`);
   check(ov.tripRows > 0, `overview: trips table has ${ov.tripRows} rows (${ov.pager})`);
   check(/scores\.csv\?profile=safety_first/.test(ov.csv || ''), `overview: CSV link ${ov.csv}`);
+  // check list: the fleet's item x driver table and the CSV / .xlsx exports
+  const fc = await page.evaluate(() => {
+    const tb = document.querySelector('table.checks-fleet');
+    return { rows: tb ? tb.tBodies[0].rows.length : -1, cols: tb ? tb.tHead.rows[0].cells.length : 0,
+      driverLinks: tb ? tb.querySelectorAll('a[href^="#/driver/"]').length : 0,
+      csv: document.getElementById('checks-csv-link')?.getAttribute('href'),
+      xlsx: document.getElementById('checks-xlsx-link')?.getAttribute('href') };
+  });
+  check(fc.rows > 0 && fc.cols > 4 && fc.driverLinks > 0, `overview: check list item x driver table (${fc.rows} items, ${fc.cols} columns, ${fc.driverLinks} driver cells)`);
+  check(fc.csv === 'api/v1/checks.csv' && fc.xlsx === 'api/v1/checks.xlsx', `overview: check list exports ${fc.csv} ${fc.xlsx}`);
+  if (!FIXTURES) {
+    const got = await page.evaluate(async () => {
+      const r = await fetch('api/v1/checks.xlsx');
+      const b = new Uint8Array(await r.arrayBuffer());
+      return { status: r.status, type: r.headers.get('content-type'), zip: b[0] === 0x50 && b[1] === 0x4b, size: b.length };
+    });
+    check(got.status === 200 && got.zip && /spreadsheetml/.test(got.type || ''), `overview: checks.xlsx downloads as a workbook (${JSON.stringify(got)})`);
+  }
   await screenshot(page, 'overview.png', 'overview');
   check((await leakedKeys(page)).length === 0, `overview: no untranslated i18n keys visible ${JSON.stringify(await leakedKeys(page))}`);
 
@@ -277,6 +295,18 @@ try {
   }));
   check(dv.keyRows.some((n) => n > 0), `driver: tables with rows ${JSON.stringify(dv.keyRows)}`);
   check(dv.advice > 0, `driver: ${dv.advice} advice sentences`);
+  const dck = await page.evaluate(() => {
+    const tb = document.querySelector('table.checks-driver');
+    return { rows: tb ? tb.tBodies[0].rows.length : -1, trips: tb ? tb.querySelectorAll('a[href^="#/trip/"]').length : 0,
+      names: tb ? [...tb.tBodies[0].rows].map((r) => r.cells[0].textContent) : [],
+      section: [...document.querySelectorAll('section h2')].some((h) => /项点分析|Check list/.test(h.textContent)),
+      advice: [...document.querySelectorAll('.advice li')].map((li) => li.textContent) };
+  });
+  // The fixtures' first driver breaks no rule (the section says so); a scored store's does.
+  check(dck.section && (FIXTURES || (dck.rows > 0 && dck.trips > 0)),
+    `driver: check list counts per item (${dck.rows} items, ${dck.trips} trip links: ${dck.names.slice(0, 4).join(', ')})`);
+  check(dck.names.every((n) => !/^[a-z]+(?:_[a-z0-9]+)+$/.test(n)), `driver: items named, not ids (${dck.names.join(', ')})`);
+  check(dck.advice.every((a) => !/rule break: [a-z]+_[a-z_]+ \(/.test(a)), `driver: advice names items, not ids`);
   await screenshot(page, 'driver.png', 'driver');
   check((await leakedKeys(page)).length === 0, `driver: no untranslated i18n keys visible ${JSON.stringify(await leakedKeys(page))}`);
   // print stylesheet: controls hidden, and a PDF (A4) of the report
@@ -318,6 +348,26 @@ try {
     cycles: document.querySelectorAll('table.cycles tbody tr').length,
     facts: document.querySelectorAll('dl.facts dt').length,
   }));
+  // check list: fired items with links to their place on the charts
+  const tck = await page.evaluate(() => ({
+    rows: document.querySelectorAll('table.checks-trip tbody tr').length,
+    links: document.querySelectorAll('table.checks-trip a.hit-link').length,
+  }));
+  check(tck.rows > 0 && tck.links === tck.rows, `trip: check list lists ${tck.rows} hits with ${tck.links} chart links`);
+  if (tck.links > 0) {
+    const before = await page.evaluate(() => JSON.stringify(window.__ltdCharts.speed.getOption().dataZoom.map((z) => [z.startValue, z.endValue])));
+    await page.click('table.checks-trip a.hit-link');
+    await page.waitForFunction((b) => JSON.stringify(window.__ltdCharts.speed.getOption().dataZoom.map((z) => [z.startValue, z.endValue])) !== b, before, { timeout: TIMEOUT })
+      .then(() => check(true, 'trip: a hit link zooms the charts to its place'), () => check(false, 'trip: a hit link did not move the charts'));
+    const focus = await page.evaluate(() => {
+      const link = document.querySelector('table.checks-trip a.hit-link');
+      const z = window.__ltdCharts.speed.getOption().dataZoom[0];
+      const x = Number(document.querySelector('.chart').dataset.focus);
+      return { x, start: z.startValue, end: z.endValue, km: Number(link.dataset.km) / 1000, t: Number(link.dataset.t) / 60 };
+    });
+    check(focus.start <= focus.x && focus.x <= focus.end && (Math.abs(focus.x - focus.km) < 1e-6 || Math.abs(focus.x - focus.t) < 1e-6),
+      `trip: the charts show the hit's position (${JSON.stringify(focus)})`);
+  }
   check(tv.cycles > 0, `trip: cycles table has ${tv.cycles} rows`);
   check(tv.facts >= 8, `trip: ${tv.facts} header facts`);
   await screenshot(page, 'trip.png', 'trip');

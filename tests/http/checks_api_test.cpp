@@ -200,6 +200,41 @@ TEST(ChecksApi, CsvAndXlsxExportsReadBack) {
                                 "current_check_results WHERE status = 'fired')") + 1);
 }
 
+// The driver report names fired items by their name in the chosen language,
+// with the rule in plain words and the trips, never by an internal id.
+TEST(ChecksApi, FeedbackNamesItemsInTheChosenLanguage) {
+  Scored s;
+  for (const std::string lang : {"zh", "en"}) {
+    SCOPED_TRACE(lang);
+    const json fb = s.get_json("/api/v1/drivers/2034/feedback", {{"lang", lang}});
+    EXPECT_EQ(fb["lang"], lang);
+    const std::string name = lang == "zh" ? "始发站制动机未试验" : "No brake test at the origin";
+    ASSERT_FALSE(fb["fired_items"].empty()) << fb.dump();
+    bool listed = false;
+    for (const json& i : fb["fired_items"]) {
+      EXPECT_FALSE(i["trips"].empty()) << i.dump();
+      EXPECT_FALSE(i["rule"].get<std::string>().empty()) << i.dump();
+      EXPECT_NE(i["item"], i["id"]) << i.dump();
+      listed |= i["item"] == name;
+    }
+    EXPECT_TRUE(listed) << fb["fired_items"].dump();
+    ASSERT_FALSE(fb["top_violations"].empty());
+    for (const json& t : fb["top_violations"]) {
+      EXPECT_NE(t["item"], t["rule_id"]) << t.dump();
+      EXPECT_FALSE(t["trips"].empty()) << t.dump();
+    }
+    bool named = false;
+    for (const json& a : fb["advice"]) {
+      const std::string text = a.get<std::string>();
+      named |= text.find(name) != std::string::npos;
+      for (const auto& c : analysis::check_catalogue())
+        EXPECT_EQ(text.find(c.id), std::string::npos) << "advice names the id " << c.id << ": " << text;
+    }
+    EXPECT_TRUE(named) << fb["advice"].dump();
+  }
+  EXPECT_EQ(s.get("/api/v1/drivers/2034/feedback", {{"lang", "fr"}}).status, 400);
+}
+
 TEST(ChecksConfig, StrictAndDocumented) {
   analysis::RuleOptions ro;
   analysis::CheckOptions co;

@@ -28,6 +28,67 @@ function profileOf(q) {
 
 const day = (ms) => new Date(ms).toISOString().slice(0, 10); // LKJ local clock
 
+// The check list (docs/checks.md) of the fixture trips, from their violations:
+// each rule id is a fired item with its hits.
+const ITEM_NAMES = {
+  release_speed_low: ['货车低速缓解', 'Low-speed release (freight)', 'automatic_brake'],
+  recharge_too_short: ['再充风不足再制动', 'Re-application before the recharge', 'ours'],
+  eb_full_level: ['电制满级', 'Electric brake at full level', 'ours'],
+  reduction_large: ['减压量过大', 'Reduction over the preferred maximum', 'automatic_brake'],
+  coupler_force_high: ['车钩力超限', 'Coupler force over the limit', 'ours'],
+};
+function itemOf(id) {
+  const [item, name_en, group] = ITEM_NAMES[id] || [id, id, 'ours'];
+  return { id, item, name_en, group, judged: true, rule_zh: item, rule_en: name_en };
+}
+async function tripChecks(id) {
+  const trip = await file(`trip_${id}.json`).catch(() => { throw fail(404, 'NotFound', `no trip ${id}`); });
+  const by = new Map();
+  for (const v of trip.violations || []) {
+    if (!by.has(v.rule_id)) by.set(v.rule_id, []);
+    by.get(v.rule_id).push({ seq: by.get(v.rule_id).length + 1, t_s: v.t_s, km_post_m: v.km_post_m, value: v.value, limit: v.limit,
+      unit: v.unit ?? null, values: {}, message_zh: v.message, message_en: v.message });
+  }
+  const checks = [...by.entries()].map(([rid, hits]) => ({ ...itemOf(rid), status: 'fired', reason: null, hits }));
+  checks.push({ ...itemOf('origin_brake_test'), item: '始发站制动机未试验', name_en: 'No brake test at the origin', group: 'standstill_tests', status: 'passed', reason: null, hits: [] });
+  return { trip_id: Number(id), analysed: true, checks, start_ms: trip.trip && trip.trip.start_ms, driver_id: trip.trip && trip.trip.driver_id };
+}
+async function allTripChecks() {
+  const all = await file('trips_safety_first.json');
+  return Promise.all(all.items.map((it) => tripChecks(it.trip_id)));
+}
+async function driverChecks(driver) {
+  const mine = (await allTripChecks()).filter((x) => x.driver_id === driver);
+  const items = new Map();
+  for (const tc of mine) for (const c of tc.checks) {
+    if (c.status !== 'fired') continue;
+    if (!items.has(c.id)) items.set(c.id, { ...c, hits: 0, fired_trips: 0, evaluated_trips: mine.length, trips: [] });
+    const i = items.get(c.id);
+    i.hits += c.hits.length; i.fired_trips += 1;
+    i.trips.push({ trip_id: tc.trip_id, start_ms: tc.start_ms, hits: c.hits.length, t_s: c.hits[0].t_s, km_post_m: c.hits[0].km_post_m, message_zh: c.hits[0].message_zh, message_en: c.hits[0].message_en });
+  }
+  return { driver_id: driver, trips: mine.length, items: [...items.values()].sort((a, b) => b.hits - a.hits) };
+}
+async function fleetChecks() {
+  const all = await allTripChecks();
+  const items = new Map();
+  const drivers = new Set();
+  for (const tc of all) {
+    drivers.add(tc.driver_id);
+    for (const c of tc.checks) {
+      if (!items.has(c.id)) items.set(c.id, { ...c, hits: 0, fired_trips: 0, evaluated_trips: 0, by_driver: {} });
+      const i = items.get(c.id);
+      i.evaluated_trips += 1;
+      if (c.status !== 'fired') continue;
+      i.hits += c.hits.length; i.fired_trips += 1;
+      const d = (i.by_driver[tc.driver_id] ||= { trips: 0, hits: 0 });
+      d.trips += 1; d.hits += c.hits.length;
+    }
+  }
+  for (const i of items.values()) delete i.status;
+  return { trips: all.length, drivers: [...drivers].sort(), items: [...items.values()] };
+}
+
 export async function fixtureApi(path, q = {}) {
   await new Promise((r) => setTimeout(r, 20));
   let m;
@@ -35,6 +96,9 @@ export async function fixtureApi(path, q = {}) {
   if (path === '/drivers') return file(`drivers_${profileOf(q)}.json`);
   if ((m = path.match(/^\/drivers\/([^/]+)\/feedback$/))) return file(`feedback_${decodeURIComponent(m[1])}_${profileOf(q)}.json`);
   if (path === '/scenes') return file(`scenes_${profileOf(q)}.json`);
+  if (path === '/checks') return fleetChecks();
+  if ((m = path.match(/^\/drivers\/([^/]+)\/checks$/))) return driverChecks(decodeURIComponent(m[1]));
+  if ((m = path.match(/^\/trips\/(\d+)\/checks$/))) return tripChecks(m[1]);
   if ((m = path.match(/^\/scenes\/([^/]+)\/leaderboard$/))) {
     const lb = await file(`leaderboard_${profileOf(q)}.json`);
     if (lb.scene_id !== decodeURIComponent(m[1])) throw fail(404, 'NotFound', 'no such scene');
