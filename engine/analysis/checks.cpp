@@ -228,8 +228,9 @@ Ctx make_ctx(const CheckInput& in, const RuleOptions& ro, const CheckOptions& co
   c.dir.assign(S.size(), 0);
   c.zero.assign(S.size(), 1);
   c.in_station.assign(S.size(), 0);
+  // A record starts at its origin station: in a station until the first 出站.
   int d = 0;
-  bool z = true, st = false;
+  bool z = true, st = true;
   for (std::size_t k = 0; k < S.size(); ++k) {
     if (!c.rows.empty()) {
       const auto& r = c.rows[k];
@@ -929,7 +930,6 @@ void stop_between_stations(const Ctx& c, CheckResult& r) {
     return skip(r, "the record has no 进站 / 出站 events to tell stations from sections");
   for (const Stop& s : c.stops) {
     if (c.in_station[s.first]) continue;
-    const auto& cab = c.rows[s.first].cab_signal;
     // The cab signal at the stop (carried over from the rows before).
     std::string aspect;
     for (std::size_t k = s.first + 1; k-- > 0;)
@@ -937,8 +937,15 @@ void stop_between_stations(const Ctx& c, CheckResult& r) {
         aspect = *c.rows[k].cab_signal;
         break;
       }
-    (void)cab;
     if (aspect == "红黄") continue;
+    // Stopped in front of a signal: a signal stop (the distance carries over).
+    std::optional<double> to_signal;
+    for (std::size_t k = s.first + 1; k-- > 0;)
+      if (c.rows[k].distance_m) {
+        to_signal = *c.rows[k].distance_m;
+        break;
+      }
+    if (to_signal && *to_signal >= 0.0 && *to_signal <= c.co.section_stop_at_signal_m) continue;
     r.hits.push_back(hit(c, s.first, kNaN, kNaN, "",
                          "区间停车（信号" + (aspect.empty() ? std::string("未知") : aspect) + "）",
                          "stop between stations (cab signal " + (aspect.empty() ? std::string("unknown") : aspect) + ")"));
@@ -1385,6 +1392,7 @@ std::vector<NamedOption> item_option_table(CheckOptions& co) {
       {"stop_cylinder_kpa", &co.stop_cylinder_kpa, "kPa"},
       {"stop_cylinder_released_s", &co.stop_cylinder_released_s, "s"},
       {"neutral_section_match_m", &co.neutral_section_match_m, "m"},
+      {"section_stop_at_signal_m", &co.section_stop_at_signal_m, "m"},
       {"lkj_off_standing_s", &co.lkj_off_standing_s, "s"},
       {"lkj_service_over_limit_kmh", &co.lkj_service_over_limit_kmh, "km/h"},
   };

@@ -63,6 +63,9 @@ struct CheckOptions {
   double move_off_kmh = 5.0, move_off_below_standard_kpa = 30.0;
   double stop_cylinder_kpa = 50.0, stop_cylinder_released_s = 240.0;
   double neutral_section_match_m = 300.0;  // a 过分相 row within this of a table entry
+  // A stop this close in front of a signal (距离 column) is a signal stop, like
+  // one at 红黄 (ours: the list names only the cab aspect).
+  double section_stop_at_signal_m = 100.0;
   // LKJ events.
   double lkj_off_standing_s = 1800.0;  // a gap between rows longer than this = LKJ off
   double lkj_service_over_limit_kmh = 2.0;  // the LKJ's service braking: limit + this

@@ -383,6 +383,21 @@ std::vector<Case> cases() {
                  if (!fire) k.row("进站");
                  brake_to_stop(k, 120, 20);
                }});
+  // A stop between stations in front of a signal is a signal stop (距离 <= 100 m).
+  c.push_back({"stop_between_stations", [](TripScript& k, Given&, bool fire) {
+                 origin_test(k);
+                 k.row("出站");
+                 k.depart(40);
+                 k.advance(20);
+                 brake_to_stop(k, 120, 20);
+                 for (auto& r : k.rows) r.distance_m = 800.0;
+                 // The distance to the next signal at the stop row.
+                 for (auto& r : k.rows)
+                   if (r.event_name == "停车") r.distance_m = fire ? 101.0 : 100.0;
+                 for (std::size_t i = 1; i < k.rows.size(); ++i)
+                   if (k.rows[i].speed_kmh == 0.0 && k.rows[i - 1].speed_kmh > 0.0)
+                     k.rows[i].distance_m = fire ? 101.0 : 100.0;  // the first standing row
+               }});
   c.push_back({"neutral_section_handle", [](TripScript& k, Given&, bool fire) {
                  running(k);
                  k.handle(HandleMode::Traction, fire ? 10 : 0);
@@ -508,7 +523,9 @@ TEST_P(CheckEdges, FiresAndTheCloseOneDoesNot) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Items, CheckEdges, ::testing::ValuesIn(cases()),
-                         [](const auto& info) { return info.param.id; });
+                         [](const auto& info) {
+                           return info.param.id + (info.index > 0 && cases()[info.index - 1].id == info.param.id ? "_2" : "");
+                         });
 
 TEST(Checks, EveryRecordItemHasAnEdgeCase) {
   std::set<std::string> covered;

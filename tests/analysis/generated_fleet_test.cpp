@@ -75,6 +75,21 @@ class GeneratedFleet : public ::testing::Test {
       EXPECT_EQ(n, 3u);
     }
   }
+  // One record of the fleet: its name, its truth file and the parsed export.
+  struct Record {
+    std::string name;
+    nlohmann::json truth;
+    ingest::ParsedFile parsed;
+  };
+  static Record load(const fs::path& record) {
+    Record r;
+    r.name = record.filename().string();
+    r.truth = nlohmann::json::parse(slurp(dir_ / (r.name.substr(0, r.name.rfind('.')) + ".truth.json")));
+    ingest::ParseOptions po;
+    po.file_name = r.name;
+    r.parsed = ingest::parse_lkj(slurp(record), po);
+    return r;
+  }
   static inline fs::path dir_;
   static inline int status_ = -1;
   static inline bool external_ = false;
@@ -182,13 +197,11 @@ TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
   int scenes_checked = 0, scenes_within = 0;
   double worst_tensile = 0.0, worst_compressive = 0.0, worst_speed = 0.0;  // relative, km/h
   for (const auto& record : fleet) {
-    const std::string name = record.filename().string();
+    const Record rec = load(record);
+    const std::string& name = rec.name;
+    const auto& truth = rec.truth;
+    const auto& parsed = rec.parsed;
     SCOPED_TRACE(name);
-    const auto truth =
-        nlohmann::json::parse(slurp(dir_ / (name.substr(0, name.rfind('.')) + ".truth.json")));
-    ingest::ParseOptions po;
-    po.file_name = name;
-    const auto parsed = ingest::parse_lkj(slurp(record), po);
     engine::TrainSetup setup;
     setup.consist = engine::parse_formation(truth["formation"].get<std::string>(),
                                             engine::Catalogue::builtin());
@@ -247,14 +260,11 @@ TEST_F(GeneratedFleet, HabitsShowAsTheirItems) {
   const DemoLine demo = demo_line();
   int steady = 0, acted = 0;
   for (const fs::path& record : records()) {
-    const std::string name = record.filename().string();
+    const Record rec = load(record);
+    const std::string& name = rec.name;
+    const auto& truth = rec.truth;
     SCOPED_TRACE(name);
-    const auto truth =
-        nlohmann::json::parse(slurp(dir_ / (name.substr(0, name.rfind('.')) + ".truth.json")));
-    ingest::ParseOptions po;
-    po.file_name = name;
-    const auto parsed = ingest::parse_lkj(slurp(record), po);
-    const auto a = analyze_trip(demo.input(name, parsed));
+    const auto a = analyze_trip(demo.input(name, rec.parsed));
     auto status = [&](const std::string& id) {
       for (const CheckResult& c : a.checks)
         if (c.item->id == id) return std::string(to_string(c.status));
