@@ -82,15 +82,6 @@ std::string csv_value(const store::Statement& st, int c) {
   return csv_text_field(st.text(c));
 }
 
-std::string local_time(std::int64_t ms) {
-  const std::time_t s = static_cast<std::time_t>(ms / 1000);
-  std::tm tm{};
-  gmtime_r(&s, &tm);  // the store's clock is the LKJ local clock, kept as if UTC
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", &tm);
-  return buf;
-}
-
 ApiResponse scores_csv(store::Connection& db, const std::string& profile) {
   auto st = db.prepare(
       "SELECT s.trip_id, s.driver_id, t.driver_name, t.start_ms, t.train_number, s.scene_id, "

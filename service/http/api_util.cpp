@@ -1,6 +1,7 @@
 #include "service/http/api_util.h"
 
 #include <charconv>
+#include <ctime>
 #include <string_view>
 
 namespace ltd::http {
@@ -210,6 +211,15 @@ void require_trip_access(store::Connection& db, const Principal& who, std::int64
   if (!st->step()) throw ApiError(404, "NotFound", "no such trip");
   if (who.role == Role::Driver && (st->is_null(0) || st->text(0) != who.driver_id))
     throw ApiError(403, "Forbidden", "this token may not read this trip");
+}
+
+std::string local_time(std::int64_t ms) {
+  const std::time_t s = static_cast<std::time_t>(ms / 1000);
+  std::tm tm{};
+  gmtime_r(&s, &tm);  // the store's clock is the LKJ local clock, kept as if UTC
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", &tm);
+  return buf;
 }
 
 }  // namespace ltd::http

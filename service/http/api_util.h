@@ -138,6 +138,9 @@ class ResponseCache {
 // Only for text: numbers are written as numbers by the caller.
 std::string csv_text_field(const std::string& s);
 
+// "YYYY-MM-DD HH:MM:SS" of a store time (the LKJ local clock, kept as if UTC).
+std::string local_time(std::int64_t ms);
+
 std::int64_t path_id(const ApiRequest& r, const std::string& name);  // 400 unless integer
 
 // 404 when the trip does not exist, 403 for a driver token of another driver.

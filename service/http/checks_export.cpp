@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -17,15 +16,6 @@
 
 namespace ltd::http {
 namespace {
-
-std::string start_text(std::int64_t ms) {
-  const std::time_t s = static_cast<std::time_t>(ms / 1000);
-  std::tm tm{};
-  gmtime_r(&s, &tm);  // the store's clock is the LKJ local clock, kept as if UTC
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", &tm);
-  return buf;
-}
 
 std::string item_name(const std::string& id) {
   const analysis::CheckItem* i = analysis::find_check(id);
@@ -67,7 +57,7 @@ std::vector<Cell> hit_cells(const store::Statement& st) {
   return {num(0),
           txt(st.is_null(1) ? "" : st.text(1)),
           txt(st.is_null(2) ? "" : st.text(2)),
-          txt(start_text(st.int64(3))),
+          txt(local_time(st.int64(3))),
           txt(st.is_null(4) ? "" : st.text(4)),
           txt(id),
           txt(item_name(id)),
