@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/fleet_files.h"
 #include "embedded.h"
 #include "ingest/ingest_files.h"
 #include "service/store/lines.h"
@@ -110,13 +111,7 @@ int main(int argc, char** argv) {
     std::cerr << "score_bench: --fleet DIR is required (ltdscore generate --out DIR)\n";
     return 2;
   }
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(fleet)) {
-    const std::string n = e.path().filename().string();
-    if (e.is_regular_file() && n.find(".truth.json") == std::string::npos && n[0] != '.')
-      files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
+  const std::vector<fs::path> files = fleet_records(fleet);
   const fs::path dir = fs::temp_directory_path() / ("score_bench_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string db = (dir / "store.db").string();
