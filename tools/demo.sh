@@ -16,6 +16,23 @@ mkdir -p "$DIR"
 $BIN line import data/lines/daqin-demo.json --db "$DB"
 $BIN ingest "$DIR/fleet" --db "$DB" || true   # re-runs report duplicates
 $BIN score --db "$DB" --jobs "$(nproc)"
+# The optimiser's recommendation for every scene the trips passed, for each
+# train class driven there, so the driver reports' "Recommended" column is
+# filled (docs/optimize.md; only a feasible, verified result reaches drivers).
+# Skipped when the store has one for the scene and class already.
+# DEMO_OPT_GENERATIONS / DEMO_OPT_POPULATION trade quality for time (40 x 30).
+sqlite3 -readonly -separator ' ' "$DB" \
+  "SELECT DISTINCT s.scene_id, s.train_class FROM current_scene_results s
+   WHERE NOT EXISTS (SELECT 1 FROM current_recommendations r
+                     WHERE r.scene_id = s.scene_id AND r.train_class = s.train_class)
+   ORDER BY 1, 2" |
+while read -r scene class; do
+  echo "demo: optimising $scene for $class trains" >&2
+  $BIN optimize --db "$DB" --scene "$scene" --train-class "$class" --jobs "$(nproc)" \
+    --generations "${DEMO_OPT_GENERATIONS:-40}" --population "${DEMO_OPT_POPULATION:-30}" \
+    > "$DIR/optimize_${scene//[^A-Za-z0-9._-]/_}_$class.txt" ||
+    echo "demo: optimize $scene failed (see $DIR/optimize_*.txt); the report shows no recommendation there" >&2
+done
 $BIN trips --db "$DB" | head -30
 [ "${DEMO_NO_SERVE:-0}" = 1 ] && exit 0
 cat > "$DIR/serve.json" <<'JSON'
