@@ -186,6 +186,10 @@ struct Ctx {
   std::vector<int> dir;         // per sample: +1 前, -1 后, 0 unknown / centre
   std::vector<char> zero;       // per sample: handle at zero
   std::vector<char> in_station; // per sample: between 进站 and 出站
+  // Per sample: the handle in electric braking (制), level recorded or not: an
+  // export without 手柄级位 has the mode only (the real one: 非前制, level absent).
+  std::vector<char> eb_mode;
+  bool eb_on(std::size_t k) const { return S[k].eb_level > 0.0 || eb_mode[k]; }
   std::vector<Stop> stops;      // after the train has moved
   std::optional<std::size_t> first_departure;  // first moving sample after standing
 
@@ -228,6 +232,8 @@ Ctx make_ctx(const CheckInput& in, const RuleOptions& ro, const CheckOptions& co
   c.dir.assign(S.size(), 0);
   c.zero.assign(S.size(), 1);
   c.in_station.assign(S.size(), 0);
+  c.eb_mode.assign(S.size(), 0);
+  bool brake = false;
   // A record starts at its origin station: in a station until the first 出站.
   int d = 0;
   bool z = true, st = true;
@@ -243,6 +249,12 @@ Ctx make_ctx(const CheckInput& in, const RuleOptions& ro, const CheckOptions& co
         z = *rz;
         c.have_zero = true;
       }
+      if (r.neutral.value_or(false))
+        brake = false;
+      else if (r.mode)
+        brake = *r.mode == ingest::HandleMode::Brake;
+      else if (r.handle_state)
+        brake = !contains(*r.handle_state, "零") && contains(*r.handle_state, "制");
       if (contains(r.event_name, "进站") && !contains(r.event_name, "道岔")) st = true, c.have_stations = true;
       if (contains(r.event_name, "出站") && !contains(r.event_name, "道岔")) st = false, c.have_stations = true;
     }
@@ -250,6 +262,7 @@ Ctx make_ctx(const CheckInput& in, const RuleOptions& ro, const CheckOptions& co
     // Without a 零位 reading: zero when no traction or electric-brake level.
     c.zero[k] = c.have_zero ? z : (S[k].traction_level <= 0.0 && S[k].eb_level <= 0.0);
     c.in_station[k] = st;
+    c.eb_mode[k] = brake;
   }
   // Departures and stops.
   bool moved = false;
@@ -735,7 +748,7 @@ void independent_release_after_emergency(const Ctx& c, CheckResult& r) {
     const double t = a.t_s + c.co.emergency_cylinder_after_s;
     if (t > c.S.back().t_s) continue;
     const std::size_t k = c.tl.sample_at(t);
-    if (c.S[k].eb_level > 0.0) continue;  // in electric braking: cylinder_on_in_eb_emergency
+    if (c.eb_on(k)) continue;  // in electric braking: cylinder_on_in_eb_emergency
     if (c.S[k].cylinder_kpa < c.co.emergency_cylinder_kpa) {
       CheckHit h = hit(c, k, c.S[k].cylinder_kpa, c.co.emergency_cylinder_kpa, "kPa",
                        fmt("紧急制动10秒后闸缸%.0f kPa，低于%.0f kPa", c.S[k].cylinder_kpa,
@@ -764,7 +777,7 @@ void big_split(const Ctx& c, CheckResult& r) {
     std::size_t k = a.start_row;
     while (k < end && !fired) {
       auto split = [&](std::size_t q) {
-        return q < end && c.moving(q) && c.S[q].eb_level <= 0.0 &&
+        return q < end && c.moving(q) && !c.eb_on(q) &&
                c.S[q].cylinder_kpa < c.co.big_split_cylinder_kpa;
       };
       if (!split(k)) {
@@ -800,7 +813,7 @@ void eb_only_stop(const Ctx& c, CheckResult& r) {
   if (!c.have_cyl || !c.have_control) return skip(r, "the record has no 缸压 or 均缸/管压 column");
   for (const Stop& s : c.stops) {
     const std::size_t k = s.first;
-    if (c.S[k].eb_level > 0.0 && !air_brake_on(c, k))
+    if (c.eb_on(k) && !air_brake_on(c, k))
       r.hits.push_back(hit(c, k, c.S[k].cylinder_kpa, c.co.eb_stop_cylinder_kpa, "kPa",
                            fmt("电制%.0f%%停车，无空气制动", 100 * c.S[k].eb_level),
                            fmt("stopped on the electric brake (%.0f %%) without air brake",
@@ -816,7 +829,7 @@ void eb_cancelled_in_reduction(const Ctx& c, CheckResult& r) {
     const std::size_t end = app_end(c, a);
     for (std::size_t k = a.start_row + 1; k < end; ++k) {
       const double red = c.P - c.S[k].control_kpa;
-      if (c.moving(k) && c.S[k - 1].eb_level > 0.0 && c.S[k].eb_level <= 0.0 &&
+      if (c.moving(k) && c.eb_on(k - 1) && !c.eb_on(k) &&
           red >= c.co.eb_cancel_reduction_kpa) {
         CheckHit h = hit(c, k, red, c.co.eb_cancel_reduction_kpa, "kPa",
                          fmt("减压%.0f kPa时缓解前解除电制", red),
@@ -833,7 +846,7 @@ void eb_cancelled_in_reduction(const Ctx& c, CheckResult& r) {
 std::vector<std::size_t> eb_starts(const Ctx& c) {
   std::vector<std::size_t> out;
   for (std::size_t k = 0; k < c.S.size(); ++k)
-    if (c.S[k].eb_level > 0.0 && (k == 0 || c.S[k - 1].eb_level <= 0.0)) out.push_back(k);
+    if (c.eb_on(k) && (k == 0 || !c.eb_on(k - 1))) out.push_back(k);
   return out;
 }
 
@@ -844,7 +857,7 @@ void eb_with_cylinder(const Ctx& c, CheckResult& r) {
     if (t > c.S.back().t_s) continue;
     const std::size_t k = c.tl.sample_at(t);
     bool on = true;  // still in electric braking
-    for (std::size_t q = k0; q <= k; ++q) on &= c.S[q].eb_level > 0.0;
+    for (std::size_t q = k0; q <= k; ++q) on &= c.eb_on(q);
     if (on && c.S[k].cylinder_kpa > c.co.eb_cylinder_kpa) {
       CheckHit h = hit(c, k, c.S[k].cylinder_kpa, c.co.eb_cylinder_kpa, "kPa",
                        fmt("电制开始5秒后闸缸%.0f kPa，高于%.0f kPa", c.S[k].cylinder_kpa, c.co.eb_cylinder_kpa),
@@ -864,7 +877,7 @@ void cylinder_on_in_eb_emergency(const Ctx& c, CheckResult& r) {
     const double t = a.t_s + c.co.eb_emergency_after_s;
     if (t > c.S.back().t_s) continue;
     const std::size_t k = c.tl.sample_at(t);
-    if (c.S[k].eb_level > 0.0 && c.S[k].cylinder_kpa > c.co.eb_emergency_cylinder_kpa) {
+    if (c.eb_on(k) && c.S[k].cylinder_kpa > c.co.eb_emergency_cylinder_kpa) {
       CheckHit h = hit(c, k, c.S[k].cylinder_kpa, c.co.eb_emergency_cylinder_kpa, "kPa",
                        fmt("电制中紧急制动5秒后闸缸%.0f kPa（小闸未缓解）", c.S[k].cylinder_kpa),
                        fmt("cylinder %.0f kPa 5 s after the emergency in electric braking",

@@ -305,6 +305,29 @@ std::vector<Case> cases() {
                  k.release();
                  k.advance(20);
                }});
+  // An export without 手柄级位 (the real one): the 工况 text says 制 (electric
+  // braking), the level is not recorded; a reduction then is no big split.
+  c.push_back({"big_split", [](TripScript& k, Given&, bool fire) {
+                 running(k);
+                 // The handle to 制 (electric braking) before reducing, or left at zero.
+                 if (!fire) k.handle(HandleMode::Brake, 40);
+                 k.eq = 540;
+                 k.pipe = 530;
+                 k.cyl = 0;
+                 k.row("均缸压力变化");
+                 k.advance(8);
+                 k.release();
+                 k.advance(20);
+                 for (auto& r : k.rows) {  // as exported: 工况 text only, no 手柄级位
+                   const auto m = r.mode.value_or(HandleMode::Idle);
+                   r.handle_state = m == HandleMode::Brake      ? "非前制"
+                                    : m == HandleMode::Traction ? "非前牵"
+                                                                : "零前";
+                   r.handle_level.reset();
+                   r.mode.reset();
+                   r.neutral.reset();
+                 }
+               }});
   c.push_back({"eb_only_stop", [](TripScript& k, Given&, bool fire) {
                  running(k, 20);
                  k.handle(HandleMode::Brake, 40);
