@@ -542,8 +542,12 @@ void first_stop_no_running_test(const Ctx& c, CheckResult& r) {
   if (!c.have_control) return skip(r, "the record has no 均缸 or 管压 column");
   if (c.rows.empty() || !c.have_stations)
     return skip(r, "the record has no 进站 / 出站 events to tell station stops");
+  // The first station the train stops at after leaving the origin (its first 出站).
+  std::size_t left = c.S.size();
+  for (std::size_t k = 0; k < c.S.size() && left == c.S.size(); ++k)
+    if (contains(c.event(k), "出站") && !contains(c.event(k), "道岔")) left = k;
   for (const Stop& s : c.stops) {
-    if (!c.in_station[s.first]) continue;
+    if (s.first <= left || !c.in_station[s.first]) continue;
     if (!running_test_before(c, s.t_s))
       r.hits.push_back(hit(c, s.first, kNaN, c.co.running_test_reduction_kpa, "kPa",
                            "第一停车站前未在运行中试闸", "no running brake test before the first station stop"));

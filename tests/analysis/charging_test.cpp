@@ -274,7 +274,7 @@ TEST(StandstillTests, KindsAndNoRunningBrakeViolations) {
   m.release();
   m.advance(30.0);
   std::vector<std::string> rules;
-  for (const auto& v : check_rules(timeline(m))) rules.push_back(v.rule);
+  for (const auto& v : former_rules(check_rules(timeline(m)))) rules.push_back(v.rule);
   EXPECT_EQ(rules, (std::vector<std::string>{"initial_reduction_low", "cumulative_reduction_high"}));
 }
 
