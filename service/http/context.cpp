@@ -137,6 +137,7 @@ Router build_router(const ApiContext& ctx) {
   register_write_routes(r, ctx);
   register_quality_routes(r, ctx);
   register_line_routes(r, ctx);
+  register_check_routes(r, ctx);
   return r;
 }
 

@@ -86,6 +86,7 @@ void register_scene_routes(Router& r, const ApiContext& ctx);
 void register_write_routes(Router& r, const ApiContext& ctx);
 void register_quality_routes(Router& r, const ApiContext& ctx);  // quarantine
 void register_line_routes(Router& r, const ApiContext& ctx);  // api_lines.cpp
+void register_check_routes(Router& r, const ApiContext& ctx);  // api_checks.cpp
 
 // Reconstructed series of a trip's scenes (current projection) at the given
 // record times (nearest sample within 1 s, NaN outside every reconstructed
