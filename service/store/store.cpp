@@ -24,15 +24,13 @@ std::vector<Migration> load_migrations() {
   }
   std::sort(out.begin(), out.end(),
             [](const Migration& a, const Migration& b) { return a.version < b.version; });
-  // Numbers are handed out per line of work (docs/store.md "Opening, migrations"),
-  // so a branch may lack a number another branch holds: increasing from 1, no
-  // duplicates; a gap is allowed.
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    const int prev = i == 0 ? 0 : out[i - 1].version;
-    if (i == 0 ? out[i].version != 1 : out[i].version <= prev)
-      throw std::logic_error("embedded migrations must be numbered 1, 2, ... without duplicates; "
-                             "found " + out[i].path + " at position " + std::to_string(i + 1));
-  }
+  // 1, 2, ... without gaps: a store migrated past a missing number would never
+  // get that migration later (user_version is already beyond it).
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (out[i].version != static_cast<int>(i) + 1)
+      throw std::logic_error("embedded migrations must be numbered 1, 2, ... without gaps or "
+                             "duplicates; found " + out[i].path + " at position " +
+                             std::to_string(i + 1));
   return out;
 }
 
