@@ -194,9 +194,19 @@ AirBrakeParams AirBrakeParams::from_json(const nlohmann::json& j) {
     if (!(field >= 0.0) || !std::isfinite(field))
       throw std::invalid_argument(std::string("brake.") + key + ": must be >= 0");
   };
-  num("service_wave_ms", p.service_wave_ms);
-  num("emergency_wave_ms", p.emergency_wave_ms);
-  num("release_wave_ms", p.release_wave_ms);
+  // A wave speed or a volume ratio of 0 has no physical meaning: 0 is the
+  // struct's "use the default" and a scenario that wants the default leaves
+  // the key out, so an explicit value must be positive.
+  auto positive = [&](const char* key, double& field) {
+    if (!j.contains(key)) return;
+    field = j.at(key).get<double>();
+    if (!(field > 0.0) || !std::isfinite(field))
+      throw std::invalid_argument(std::string("brake.") + key +
+                                  ": must be > 0 (leave the key out for the default)");
+  };
+  positive("service_wave_ms", p.service_wave_ms);
+  positive("emergency_wave_ms", p.emergency_wave_ms);
+  positive("release_wave_ms", p.release_wave_ms);
   num("service_rise_tau_s", p.service_rise_tau_s);
   num("emergency_rise_tau_s", p.emergency_rise_tau_s);
   num("exhaust_tau_s", p.exhaust_tau_s);
@@ -204,7 +214,7 @@ AirBrakeParams AirBrakeParams::from_json(const nlohmann::json& j) {
   num("pipe_emergency_tau_s", p.pipe_emergency_tau_s);
   num("pipe_release_tau_s", p.pipe_release_tau_s);
   num("recharge_calibration_onset_s", p.recharge_calibration_onset_s);
-  num("aux_to_cylinder_volume_ratio", p.aux_to_cylinder_volume_ratio);
+  positive("aux_to_cylinder_volume_ratio", p.aux_to_cylinder_volume_ratio);
   if (j.contains("fluid")) {
     const nlohmann::json& f = j.at("fluid");
     if (!f.is_object()) throw std::invalid_argument("brake.fluid: expected an object");

@@ -464,6 +464,42 @@ TEST(AirBrakeParams, FromJson) {
   EXPECT_THROW(AirBrakeParams::from_json(nlohmann::json::parse(R"({"pipe_kpa":60})")),
                std::invalid_argument);
   EXPECT_THROW(EmpiricalAirBrake(AirBrakeParams{}, {0.0, 12.0}, {{5, 0.0}}), std::invalid_argument);
+  // An explicit 0 is refused, not read as "the default" (the default is the key left out).
+  for (const char* key : {"service_wave_ms", "emergency_wave_ms", "release_wave_ms",
+                          "aux_to_cylinder_volume_ratio"}) {
+    nlohmann::json j = {{key, 0.0}};
+    EXPECT_THROW(AirBrakeParams::from_json(j), std::invalid_argument) << key;
+    j[key] = 250.0;
+    EXPECT_NO_THROW(AirBrakeParams::from_json(j)) << key;
+  }
+  EXPECT_EQ(AirBrakeParams::from_json(nlohmann::json::parse(R"({"service_wave_ms":250})")).service_wave(),
+            250.0);
+}
+
+// The volume ratio counts where the auxiliary reservoir is not full when the
+// emergency comes (here: after a full service that drew it down), and not from
+// a fully charged reservoir, where the emergency pressure is the measured one.
+TEST(AirBrake, VolumeRatioActsOnAPartlyDrawnAuxiliaryReservoir) {
+  auto after_service_then_emergency = [](double ratio) {
+    AirBrakeParams p;
+    p.aux_to_cylinder_volume_ratio = ratio;
+    auto b = train(2.5, p);
+    b.command(0.0, service(170));
+    run(b, 0.0, 40.0);
+    b.command(40.0, kEmergency);
+    run(b, 40.0, 80.0);
+    return b.cylinder_kpa()[kTail];
+  };
+  auto from_charged = [](double ratio) {
+    AirBrakeParams p;
+    p.aux_to_cylinder_volume_ratio = ratio;
+    auto b = train(2.5, p);
+    b.command(0.0, kEmergency);
+    run(b, 0.0, 40.0);
+    return b.cylinder_kpa()[kTail];
+  };
+  EXPECT_NEAR(from_charged(2.0), from_charged(4.0), 1e-9);
+  EXPECT_NE(after_service_then_emergency(2.0), after_service_then_emergency(4.0));
 }
 
 // ---- shoe force -------------------------------------------------------------
