@@ -14,7 +14,7 @@
 
 #include "bench/count_sink.h"
 #include "ingest/lkj_binary.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace {
 

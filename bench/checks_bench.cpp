@@ -32,7 +32,7 @@
 #include "engine/analysis/checks.h"
 #include "engine/analysis/train_class.h"
 #include "ingest/ingest_files.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "service/store/lines.h"
 #include "service/store/scoring_batch.h"
 #include "service/store/trip_loader.h"

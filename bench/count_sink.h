@@ -3,7 +3,7 @@
 // away: the ingest path without the store (parser_bench, binary_bench).
 #include <cstddef>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace ltd::bench {
 

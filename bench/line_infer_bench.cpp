@@ -21,7 +21,7 @@
 #include "engine/analysis/line_infer.h"
 #include "engine/catalogue.h"
 #include "engine/consist.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace fs = std::filesystem;
 using namespace ltd;

@@ -16,7 +16,7 @@
 #include <string>
 
 #include "bench/count_sink.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "ingest/xls_reader.h"
 
 #include <fstream>

@@ -9,7 +9,7 @@
 #include <utility>
 
 #include "ingest/csv.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace ltd::ingest {
 namespace {

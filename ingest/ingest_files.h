@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "ingest/lkj_binary.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "service/store/store.h"
 
 namespace ltd::ingest {

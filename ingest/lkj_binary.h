@@ -1,7 +1,7 @@
 #pragma once
 // Decoder of the on-board LKJ binary record (<train>_<...>_<driver>_<n>.MMDD,
 // magic B0 F0, packed BCD) into the same typed model as the text exports
-// (lkj_record.h), so the store and the analysis take either unchanged.
+// (engine/analysis/trip_record.h), so the store and the analysis take either unchanged.
 // The format, what is known, inferred and unknown: docs/lkj-binary.md; the
 // code follows its sections (§ numbers below).
 #include <cstdint>
@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace ltd::ingest {
 

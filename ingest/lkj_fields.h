@@ -6,7 +6,7 @@
 #include <string_view>
 
 #include "ingest/civil_date.h"  // days_from_civil, valid_date
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace ltd::ingest {
 

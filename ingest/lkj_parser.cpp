@@ -16,7 +16,7 @@
 #include "ingest/events.h"
 #include "ingest/huge_pages.h"
 #include "ingest/lkj_fields.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "ingest/loco_types.h"
 #include "ingest/xls_reader.h"
 #include "ingest/row_view.h"

@@ -1,6 +1,6 @@
 #include <cstdio>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace ltd::ingest {
 

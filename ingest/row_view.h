@@ -1,7 +1,7 @@
 #pragma once
 // RowView (the streamed row) -> RecordRow (the materialised one), shared by
 // parse_lkj and decode_lkj_binary.
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace ltd::ingest {
 

@@ -19,7 +19,7 @@
 #include <string>
 
 #include "ingest/huge_pages.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 // Present only in sanitizer builds (weak: null otherwise); see sheet_child.
 extern "C" void __sanitizer_set_death_callback(void (*callback)(void)) __attribute__((weak));

@@ -168,15 +168,15 @@ struct Stop {
 
 // Everything the items read, derived once.
 struct Ctx {
-  Ctx(const ControlTimeline& t, std::span<const ingest::RecordRow> r, const ingest::TripHeader* h,
+  Ctx(const ControlTimeline& t, std::span<const analysis::RecordRow> r, const analysis::TripHeader* h,
       const TrainClass* c, const RuleOptions& ru, const CheckOptions& ch)
       : tl(t), S(t.samples), A(t.applications), rows(r), header(h), train(c), ro(ru), co(ch),
         P(t.standard_kpa) {}
   const ControlTimeline& tl;
   const std::vector<Sample>& S;
   const std::vector<Application>& A;
-  std::span<const ingest::RecordRow> rows;
-  const ingest::TripHeader* header;
+  std::span<const analysis::RecordRow> rows;
+  const analysis::TripHeader* header;
   const TrainClass* train;
   const RuleOptions& ro;
   const CheckOptions& co;
@@ -203,7 +203,7 @@ struct Ctx {
   double at(double t, double Sample::*f) const { return S[tl.sample_at(t)].*f; }
 };
 
-int row_direction(const ingest::RecordRow& r) {
+int row_direction(const analysis::RecordRow& r) {
   if (r.direction) return *r.direction;
   if (r.handle_state) {
     if (contains(*r.handle_state, "前")) return 1;
@@ -212,7 +212,7 @@ int row_direction(const ingest::RecordRow& r) {
   return 0;
 }
 
-std::optional<bool> row_zero(const ingest::RecordRow& r) {
+std::optional<bool> row_zero(const analysis::RecordRow& r) {
   if (r.neutral) return *r.neutral;
   if (r.handle_state) return contains(*r.handle_state, "零");
   return std::nullopt;
@@ -252,7 +252,7 @@ Ctx make_ctx(const CheckInput& in, const RuleOptions& ro, const CheckOptions& co
       if (r.neutral.value_or(false))
         brake = false;
       else if (r.mode)
-        brake = *r.mode == ingest::HandleMode::Brake;
+        brake = *r.mode == analysis::HandleMode::Brake;
       else if (r.handle_state)
         brake = !contains(*r.handle_state, "零") && contains(*r.handle_state, "制");
       if (contains(r.event_name, "进站") && !contains(r.event_name, "道岔")) st = true, c.have_stations = true;
@@ -339,7 +339,7 @@ bool depot_applies(const Ctx& c, CheckResult& r) {
     skip(r, "no depot station table configured (depot_stations)");
     return false;
   }
-  const ingest::TripHeader* h = c.header;
+  const analysis::TripHeader* h = c.header;
   std::vector<std::string> origin;
   if (h && h->start_station) origin.push_back(*h->start_station);
   if (h)

@@ -18,7 +18,7 @@
 #include "engine/analysis/rules.h"
 #include "engine/analysis/timeline.h"
 #include "engine/analysis/train_class.h"
-#include "ingest/lkj_record.h"
+#include "engine/analysis/trip_record.h"
 
 namespace ltd::analysis {
 
@@ -119,8 +119,8 @@ struct CheckResult {
 
 struct CheckInput {
   const ControlTimeline* timeline = nullptr;          // required
-  std::span<const ingest::RecordRow> rows;            // the timeline's rows (may be empty)
-  const ingest::TripHeader* header = nullptr;         // may be null
+  std::span<const analysis::RecordRow> rows;            // the timeline's rows (may be empty)
+  const analysis::TripHeader* header = nullptr;         // may be null
   const TrainClass* train = nullptr;                  // null: class unknown
 };
 

@@ -34,7 +34,7 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 
-bool is_event(const ingest::RecordRow& r, const char* name) { return r.event_name == name; }
+bool is_event(const analysis::RecordRow& r, const char* name) { return r.event_name == name; }
 
 // A correction jump from 其他 ("-5m", "+12m", "3"); NaN when it does not read.
 double parse_jump_m(const std::optional<std::string>& other) {
@@ -120,7 +120,7 @@ struct Prepared {
 // the previous fix, so each row since then gets J × (its distance from the
 // fix) / (the distance at the correction).
 std::vector<double> corrected_km_posts(const ControlTimeline& tl,
-                                       std::span<const ingest::RecordRow> rows) {
+                                       std::span<const analysis::RecordRow> rows) {
   std::vector<double> km(tl.samples.size());
   for (std::size_t i = 0; i < km.size(); ++i) km[i] = tl.samples[i].km_post_m;
   std::size_t fix = 0;

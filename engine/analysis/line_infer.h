@@ -26,15 +26,15 @@
 #include <vector>
 
 #include "engine/simulator.h"
-#include "ingest/lkj_record.h"
+#include "engine/analysis/trip_record.h"
 
 namespace ltd::analysis {
 
 // One stored trip over the route.
 struct InferTrip {
   std::string trip_id;
-  const ingest::TripHeader* header = nullptr;  // required
-  std::span<const ingest::RecordRow> rows;     // record order
+  const analysis::TripHeader* header = nullptr;  // required
+  std::span<const analysis::RecordRow> rows;     // record order
   const engine::TrainSetup* train = nullptr;   // required (formation or equivalent consist)
 };
 

@@ -34,8 +34,8 @@ void to_json(nlohmann::json& j, const QualityIssue& q) {
   j = {{"check", q.check}, {"message", q.message}, {"line", q.line}};
 }
 
-std::vector<QualityIssue> check_record_quality(const ingest::TripHeader& h,
-                                               std::span<const ingest::RecordRow> rows,
+std::vector<QualityIssue> check_record_quality(const analysis::TripHeader& h,
+                                               std::span<const analysis::RecordRow> rows,
                                                const RecordQualityLimits& lim) {
   std::vector<QualityIssue> out;
   // Header facts against the whole-train limits.
@@ -63,9 +63,9 @@ std::vector<QualityIssue> check_record_quality(const ingest::TripHeader& h,
   std::int64_t time_breaks = 0, speed_breaks = 0, speed_out = 0;
   std::int64_t first_time = 0, first_speed = 0, first_out = 0;
   double worst_back_s = 0.0, worst_rate = 0.0;
-  const ingest::RecordRow* prev_speed = nullptr;
+  const analysis::RecordRow* prev_speed = nullptr;
   for (std::size_t i = 0; i < rows.size(); ++i) {
-    const ingest::RecordRow& r = rows[i];
+    const analysis::RecordRow& r = rows[i];
     if (i > 0) {
       const double back_s = (rows[i - 1].time_ms - r.time_ms) / 1000.0;
       if (back_s > lim.time_jitter_s) {

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "ingest/lkj_record.h"
+#include "engine/analysis/trip_record.h"
 
 namespace ltd::analysis {
 
@@ -45,8 +45,8 @@ struct QualityIssue {
 void to_json(nlohmann::json& j, const QualityIssue& q);
 
 // Empty when the trip may be analysed.
-std::vector<QualityIssue> check_record_quality(const ingest::TripHeader& header,
-                                               std::span<const ingest::RecordRow> rows,
+std::vector<QualityIssue> check_record_quality(const analysis::TripHeader& header,
+                                               std::span<const analysis::RecordRow> rows,
                                                const RecordQualityLimits& limits = {});
 
 }  // namespace ltd::analysis

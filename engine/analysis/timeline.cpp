@@ -15,31 +15,31 @@ bool contains(const std::string& s, const char* needle) {
   return s.find(needle) != std::string::npos;
 }
 
-bool is_emergency_event(const ingest::RecordRow& r) {
+bool is_emergency_event(const analysis::RecordRow& r) {
   return contains(r.event_name, "紧急制动") || r.event_code == kCodeEmergency;
 }
 
 // 缓解成功 / 缓解 mark a release; 允许缓解 ("release permitted") does not.
-bool is_release_event(const ingest::RecordRow& r) {
+bool is_release_event(const analysis::RecordRow& r) {
   if (r.event_code == kCodeRelease) return true;
   return contains(r.event_name, "缓解") && !contains(r.event_name, "允许缓解");
 }
 
 // Mode from the typed column, else from the raw 工况 text (零/非 + 前/后 + 牵/制).
-std::optional<ingest::HandleMode> row_mode(const ingest::RecordRow& r) {
-  if (r.neutral.value_or(false)) return ingest::HandleMode::Idle;
+std::optional<analysis::HandleMode> row_mode(const analysis::RecordRow& r) {
+  if (r.neutral.value_or(false)) return analysis::HandleMode::Idle;
   if (r.mode) return r.mode;
   if (!r.handle_state) return std::nullopt;
   const std::string& s = *r.handle_state;
-  if (contains(s, "零")) return ingest::HandleMode::Idle;
-  if (contains(s, "牵")) return ingest::HandleMode::Traction;
-  if (contains(s, "制")) return ingest::HandleMode::Brake;
+  if (contains(s, "零")) return analysis::HandleMode::Idle;
+  if (contains(s, "牵")) return analysis::HandleMode::Traction;
+  if (contains(s, "制")) return analysis::HandleMode::Brake;
   return std::nullopt;
 }
 
 // First value of a column in the trip: tells whether the column exists.
 template <class F>
-bool any_row(std::span<const ingest::RecordRow> rows, F f) {
+bool any_row(std::span<const analysis::RecordRow> rows, F f) {
   return std::any_of(rows.begin(), rows.end(), f);
 }
 
@@ -57,8 +57,8 @@ const char* to_string(ControlKind k) {
   return "?";
 }
 
-ControlTimeline build_timeline(const ingest::TripHeader& header,
-                               std::span<const ingest::RecordRow> rows,
+ControlTimeline build_timeline(const analysis::TripHeader& header,
+                               std::span<const analysis::RecordRow> rows,
                                const TimelineOptions& opt) {
   ControlTimeline tl;
   tl.standard_kpa = header.pipe_standard_kpa.value_or(opt.default_standard_kpa);
@@ -74,7 +74,7 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
   // 1. Samples with carry-over.
   tl.samples.reserve(rows.size());
   Sample cur;
-  ingest::HandleMode mode = ingest::HandleMode::Idle;
+  analysis::HandleMode mode = analysis::HandleMode::Idle;
   double level = 0.0;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const auto& r = rows[i];
@@ -88,8 +88,8 @@ ControlTimeline build_timeline(const ingest::TripHeader& header,
     if (r.eq_res_kpa) cur.eq_res_kpa = *r.eq_res_kpa;
     if (auto m = row_mode(r)) mode = *m;
     if (r.handle_level) level = std::clamp(*r.handle_level / 100.0, 0.0, 1.0);
-    cur.traction_level = mode == ingest::HandleMode::Traction ? level : 0.0;
-    cur.eb_level = mode == ingest::HandleMode::Brake ? level : 0.0;
+    cur.traction_level = mode == analysis::HandleMode::Traction ? level : 0.0;
+    cur.eb_level = mode == analysis::HandleMode::Brake ? level : 0.0;
     cur.control_kpa = have_eq ? cur.eq_res_kpa : cur.pipe_kpa;
     cur.neutral_section = contains(r.event_name, "过分相");
     cur.speed_event = contains(r.event_name, "速度变化");

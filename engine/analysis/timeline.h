@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "ingest/lkj_record.h"
+#include "engine/analysis/trip_record.h"
 
 namespace ltd::analysis {
 
@@ -149,8 +149,8 @@ struct ControlTimeline {
 };
 
 // Rows must be in record order (time non-decreasing).
-ControlTimeline build_timeline(const ingest::TripHeader& header,
-                               std::span<const ingest::RecordRow> rows,
+ControlTimeline build_timeline(const analysis::TripHeader& header,
+                               std::span<const analysis::RecordRow> rows,
                                const TimelineOptions& options = {});
 
 void to_json(nlohmann::json& j, const Application& a);

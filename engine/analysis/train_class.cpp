@@ -44,7 +44,7 @@ const char* label(TrainKind k) {
   return "?";
 }
 
-TrainClass classify_train(const ingest::TripHeader& h, const RuleOptions& rules,
+TrainClass classify_train(const analysis::TripHeader& h, const RuleOptions& rules,
                           const TrainClassOptions& o) {
   TrainClass t;
   if (h.gross_t) t.gross_t = *h.gross_t;

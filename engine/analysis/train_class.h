@@ -9,7 +9,7 @@
 
 #include "engine/analysis/rules.h"
 #include "engine/analysis/timeline.h"
-#include "ingest/lkj_record.h"
+#include "engine/analysis/trip_record.h"
 
 namespace ltd::analysis {
 
@@ -41,7 +41,7 @@ struct TrainClass {
 // Light engine: 0 cars. Passenger: 客货 = 客. Heavy haul: cars >= 60 or gross
 // >= 5,500 t. Ordinary freight: any other train with cars or gross known.
 // Unknown: neither (the rules then keep the configured heavy-haul thresholds).
-TrainClass classify_train(const ingest::TripHeader& header, const RuleOptions& rules = {},
+TrainClass classify_train(const analysis::TripHeader& header, const RuleOptions& rules = {},
                           const TrainClassOptions& options = {});
 
 // The rule options for a train of this class (release speed and its label).

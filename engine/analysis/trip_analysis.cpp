@@ -7,7 +7,7 @@
 
 namespace ltd::analysis {
 
-std::string train_class_of(const ingest::TripHeader& h) {
+std::string train_class_of(const analysis::TripHeader& h) {
   return cohort_class(classify_train(h));
 }
 

@@ -19,15 +19,15 @@
 #include "engine/analysis/scoring.h"
 #include "engine/analysis/timeline.h"
 #include "engine/analysis/train_class.h"
-#include "ingest/lkj_record.h"
+#include "engine/analysis/trip_record.h"
 
 namespace ltd::analysis {
 
 struct TripInput {
   std::string trip_id;
   std::string train_class;  // cohort key of the scores ("" = train_class_of(header))
-  const ingest::TripHeader* header = nullptr;  // required
-  std::span<const ingest::RecordRow> rows;    // record order
+  const analysis::TripHeader* header = nullptr;  // required
+  std::span<const analysis::RecordRow> rows;    // record order
   const engine::LineProfile* line = nullptr;  // null: no scenes, trip-wide cycles
   std::string no_line_reason;  // why line is null (reported), e.g. "no line profile for route 5"
   std::string line_id;
@@ -84,7 +84,7 @@ struct TripAnalysis {
 
 // cohort_class(classify_train(header)): "20000t" for heavy haul (gross
 // rounded to 1,000 t), "ordinary_freight/2000t", ..., "unknown" without 总重.
-std::string train_class_of(const ingest::TripHeader& header);
+std::string train_class_of(const analysis::TripHeader& header);
 
 // Cycles over the whole record (no scene): what find_cycles gives for a
 // passage from the first to the last row; line positions are NaN.

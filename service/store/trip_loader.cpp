@@ -14,11 +14,11 @@ std::optional<int> opt_int(const Statement& st, int col) {
   return static_cast<int>(*v);
 }
 
-std::optional<ingest::HandleMode> mode_of(const std::optional<std::string>& s) {
+std::optional<analysis::HandleMode> mode_of(const std::optional<std::string>& s) {
   if (!s) return std::nullopt;
-  if (*s == "traction") return ingest::HandleMode::Traction;
-  if (*s == "brake") return ingest::HandleMode::Brake;
-  return ingest::HandleMode::Idle;
+  if (*s == "traction") return analysis::HandleMode::Traction;
+  if (*s == "brake") return analysis::HandleMode::Brake;
+  return analysis::HandleMode::Idle;
 }
 
 std::vector<std::pair<std::string, std::string>> pairs_of(const std::string& json_text) {
@@ -49,7 +49,7 @@ StoredTrip load_trip(Connection& db, std::int64_t trip_id) {
         "pipe_standard_kpa, formation, facts FROM trips WHERE id = ?1");
     st.bind(1, trip_id);
     if (!st.step()) throw TripLoadError("no trip " + std::to_string(trip_id) + " in the store");
-    ingest::TripHeader& h = t.header;
+    analysis::TripHeader& h = t.header;
     h.train_number = st.opt_text(0);
     h.driver_id = st.opt_text(1);
     h.driver_name = st.opt_text(2);
@@ -82,7 +82,7 @@ StoredTrip load_trip(Connection& db, std::int64_t trip_id) {
       "rpm_current, other, extra FROM records WHERE trip_id = ?1 ORDER BY seq");
   st.bind(1, trip_id);
   while (st.step()) {
-    ingest::RecordRow r;
+    analysis::RecordRow r;
     r.line = st.int64(0);
     r.seq = st.opt_int64(1);
     r.time_ms = st.int64(2);
@@ -150,7 +150,7 @@ TripContext resolve_trip_context(Connection& db, const StoredTrip& trip,
     c.consist_note = formation;
     return c;
   }
-  const ingest::TripHeader& h = trip.header;
+  const analysis::TripHeader& h = trip.header;
   if (!h.gross_t || !h.cars || *h.cars <= 0) {
     c.consist_note = "no formation and no 总重/辆数 in the header: no reconstruction";
     return c;

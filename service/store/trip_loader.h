@@ -1,6 +1,6 @@
 #pragma once
 // Replaying one stored trip from its events (trips + records rows) into the
-// in-memory form the analysis takes (ingest::TripHeader + RecordRows), and
+// in-memory form the analysis takes (analysis::TripHeader + RecordRows), and
 // resolving the line profile and the train it ran with.
 #include <cstdint>
 #include <memory>
@@ -11,7 +11,7 @@
 
 #include "engine/line.h"
 #include "engine/simulator.h"
-#include "ingest/lkj_record.h"
+#include "engine/analysis/trip_record.h"
 #include "service/store/lines.h"
 #include "service/store/sqlite.h"
 
@@ -26,8 +26,8 @@ class TripLoadError : public std::runtime_error {
 
 struct StoredTrip {
   std::int64_t id = 0;
-  ingest::TripHeader header;
-  std::vector<ingest::RecordRow> rows;  // file order (records.seq)
+  analysis::TripHeader header;
+  std::vector<analysis::RecordRow> rows;  // file order (records.seq)
 };
 
 // Header and rows of trip `trip_id` exactly as stored. Throws TripLoadError

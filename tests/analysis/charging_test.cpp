@@ -21,7 +21,7 @@ using testing::former_rules;
 using testing::TripScript;
 
 ControlTimeline timeline(const TripScript& k) {
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   h.pipe_standard_kpa = 600;
   return build_timeline(h, k.rows);
 }
@@ -109,7 +109,7 @@ TEST(Charging, WithoutTheChargingRuleTheStartWouldBeA600KpaApplication) {
   // the opening is then the 600 kPa "application" of the old reading, which
   // shows the test above is about the charging rule and nothing else.
   const TripScript k = charging_start_trip();
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   TimelineOptions o;
   o.charging_below_standard_kpa = 1e9;  // level -inf: never charging
   const ControlTimeline tl = build_timeline(h, k.rows, o);

@@ -14,18 +14,18 @@
 namespace ltd::analysis {
 namespace {
 
-using ingest::HandleMode;
+using analysis::HandleMode;
 using testing::TripScript;
 using testing::TruthPoint;
 
 struct Given {
-  ingest::TripHeader header;
+  analysis::TripHeader header;
   CheckOptions options;
   RuleOptions rules;
 };
 
 std::vector<CheckResult> checks_of(const TripScript& k, const Given& s) {
-  ingest::TripHeader h = s.header;
+  analysis::TripHeader h = s.header;
   if (!h.pipe_standard_kpa) h.pipe_standard_kpa = k.standard_kpa;
   const ControlTimeline tl = build_timeline(h, k.rows);
   CheckInput in;

@@ -23,20 +23,16 @@
 #include "engine/analysis/trip_analysis.h"
 #include "engine/catalogue.h"
 #include "engine/consist.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "service/store/lines.h"
+#include "tests/read_file.h"
 
 namespace ltd::analysis {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using ltd::testutil::slurp;
 
 class GeneratedFleet : public ::testing::Test {
  protected:

@@ -28,7 +28,7 @@ struct Analysed {
 
 Analysed analyse(const SampleTrip& trip) {
   Analysed a;
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   h.pipe_standard_kpa = 600;
   a.tl = build_timeline(h, trip.script.rows);
   const KmPostFrame frame{kOrigin, 1};
@@ -93,7 +93,7 @@ TEST(KeyPoints, ShortReleaseFailsRecharge) {
   // Re-apply 30 s after the release (recharge of 50 kPa needs 65 s).
   testing::TripScript k;
   k.v = 70 / 3.6;
-  k.handle(ingest::HandleMode::Brake, 40);
+  k.handle(analysis::HandleMode::Brake, 40);
   k.advance_to_position(3500);
   k.accel = -0.05;
   k.apply(50);
@@ -125,7 +125,7 @@ TEST(KeyPoints, ShortReleaseFailsRecharge) {
 TEST(KeyPoints, NoCycleOutsideTheScene) {
   // Same trip, scene moved away from the braking: no cycles, passage not entered.
   const auto trip = make_sample_trip();
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   const auto tl = build_timeline(h, trip.script.rows);
   const KmPostFrame frame{kOrigin, 1};
   Scene far;

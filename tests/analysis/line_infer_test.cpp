@@ -38,21 +38,17 @@
 #include "engine/consist.h"
 #include "engine/resistance.h"
 #include "engine/units.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "service/store/line_inference.h"
 #include "service/store/lines.h"
+#include "tests/read_file.h"
 
 namespace ltd::analysis {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using ltd::testutil::slurp;
 
 struct FleetSpec {
   std::string key, line, formation;

@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/analysis/trip_analysis.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "tests/analysis/real_lkj.h"
 
 namespace ltd::analysis {

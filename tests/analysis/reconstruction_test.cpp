@@ -18,7 +18,7 @@ namespace {
 // rows every 2 km/h, every 20 kPa of eq-res, on every control, every 30 s;
 // controls at whole seconds so the 1 s record resolution loses nothing.
 struct SimulatedTrip {
-  std::vector<ingest::RecordRow> rows;
+  std::vector<analysis::RecordRow> rows;
   double truth_eb_work_kwh = 0.0;  // over [A, exit] in the generating run
   double truth_max_compressive_kn = 0.0, truth_max_tensile_kn = 0.0;
 };
@@ -48,11 +48,11 @@ SimulatedTrip simulate_trip(double resistance_scale, double payload_scale = 1.0,
   engine::Simulator sim(setup, line, so, {engine::kmh_to_ms(60.0), 1000.0});
   const double half = 0.5 * setup.consist.vehicles[0].length_m;
   double eb = 0.3;
-  ingest::HandleMode mode = ingest::HandleMode::Brake;
+  analysis::HandleMode mode = analysis::HandleMode::Brake;
   double last_v = -100, last_eq = 600, last_row_t = -100;
   auto head = [&] { return sim.state().position_m[0] + half; };
   auto row = [&](const char* ev) {
-    ingest::RecordRow r;
+    analysis::RecordRow r;
     r.time_ms = static_cast<std::int64_t>(std::floor(sim.time_s() + 1e-9)) * 1000;
     r.event_name = ev;
     r.km_post_m = std::round(head());
@@ -127,7 +127,7 @@ struct Setup {
 
 Setup prepare(const SimulatedTrip& trip) {
   Setup s;
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   h.pipe_standard_kpa = 600;
   s.tl = build_timeline(h, trip.rows);
   const auto scenes = detect_long_downgrades(test_line(), "T", KmPostFrame{});
@@ -349,7 +349,7 @@ TEST(Reconstruction, CalibratesPayloadAndBrakeEfficiency) {
 
 TEST(Reconstruction, WholeTripAnalysis) {
   const auto trip = simulate_trip(1.0);
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   h.pipe_standard_kpa = 600;
   h.gross_t = 4150;
   const auto line = test_line();

@@ -2,6 +2,7 @@
 // real export pass; shuffled rows, impossible speed changes, header facts
 // outside physical ranges and oversize formations are caught with reasons.
 #include "engine/analysis/record_quality.h"
+#include "ingest/lkj_parser.h"
 
 #include <gtest/gtest.h>
 

@@ -15,12 +15,12 @@ namespace {
 
 using testing::former_rules;
 
-using ingest::HandleMode;
+using analysis::HandleMode;
 using testing::make_sample_trip;
 using testing::TripScript;
 
 ControlTimeline timeline(const TripScript& k, double standard = 600) {
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   h.pipe_standard_kpa = standard;
   return build_timeline(h, k.rows);
 }

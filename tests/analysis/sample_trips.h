@@ -26,7 +26,7 @@ struct SampleTrip {
 };
 
 inline SampleTrip make_sample_trip(const std::vector<double>& release_kmh = {45, 32, 28}) {
-  using ingest::HandleMode;
+  using analysis::HandleMode;
   SampleTrip s;
   TripScript& k = s.script;
   k.advance(60);

@@ -12,8 +12,8 @@ namespace {
 using testing::make_sample_trip;
 using testing::TripScript;
 
-ingest::TripHeader header600() {
-  ingest::TripHeader h;
+analysis::TripHeader header600() {
+  analysis::TripHeader h;
   h.pipe_standard_kpa = 600.0;
   return h;
 }
@@ -74,9 +74,9 @@ TEST(Timeline, HandleLevelsAndFlatEvents) {
 
 TEST(Timeline, MeanLevelIsTimeWeighted) {
   TripScript k;
-  k.handle(ingest::HandleMode::Brake, 20);
+  k.handle(analysis::HandleMode::Brake, 20);
   k.advance(10);
-  k.handle(ingest::HandleMode::Brake, 60);
+  k.handle(analysis::HandleMode::Brake, 60);
   k.advance(30);
   k.row("定量记录");
   const auto tl = build_timeline(header600(), k.rows);
@@ -93,7 +93,7 @@ TEST(Timeline, PipeFallbackAndDefaultStandard) {
   k.release();
   k.advance(10);
   for (auto& r : k.rows) r.eq_res_kpa.reset();
-  const auto tl = build_timeline(ingest::TripHeader{}, k.rows);
+  const auto tl = build_timeline(analysis::TripHeader{}, k.rows);
   EXPECT_EQ(tl.pressure_source, "pipe");
   EXPECT_DOUBLE_EQ(tl.standard_kpa, 600.0);
   // The pipe sits 10 kPa below the eq-res: the reduction it shows is 10 larger.

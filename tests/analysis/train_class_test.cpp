@@ -16,9 +16,9 @@ namespace {
 
 using testing::TripScript;
 
-ingest::TripHeader header(std::optional<int> cars, std::optional<double> gross,
+analysis::TripHeader header(std::optional<int> cars, std::optional<double> gross,
                           std::optional<std::string> kind = std::nullopt) {
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   h.cars = cars;
   h.gross_t = gross;
   h.service_kind = kind;
@@ -48,12 +48,12 @@ TEST(TrainClass, TheLkjSplitAndTheOtherClasses) {
   const TrainClass le = classify_train(header(0, std::nullopt));
   EXPECT_EQ(le.kind, TrainKind::LightEngine);
   EXPECT_EQ(cohort_class(le), "light_engine");
-  const TrainClass u = classify_train(ingest::TripHeader{});
+  const TrainClass u = classify_train(analysis::TripHeader{});
   EXPECT_EQ(u.kind, TrainKind::Unknown);
   EXPECT_DOUBLE_EQ(u.min_release_speed_kmh, 30.0);  // the configured heavy-haul limit
   EXPECT_EQ(cohort_class(u), "unknown");
 
-  ingest::TripHeader h = header(50, 1529.0);
+  analysis::TripHeader h = header(50, 1529.0);
   h.length_units = 62.4;
   h.payload_t = 392.0;
   const nlohmann::json j = classify_train(h);
@@ -74,7 +74,7 @@ TripScript release_at(double release_kmh) {
   return k;
 }
 
-std::vector<RuleViolation> release_violations(const TripScript& k, const ingest::TripHeader& h) {
+std::vector<RuleViolation> release_violations(const TripScript& k, const analysis::TripHeader& h) {
   TripInput in;
   in.header = &h;
   in.rows = k.rows;
@@ -101,7 +101,7 @@ TEST(TrainClass, PicksTheReleaseSpeedLimit) {
 
 TEST(NoLine, TripWideCyclesAndForcesNotAvailable) {
   const auto trip = testing::make_sample_trip();
-  ingest::TripHeader h;
+  analysis::TripHeader h;
   h.pipe_standard_kpa = 600;
   TripInput in;
   in.trip_id = "7";

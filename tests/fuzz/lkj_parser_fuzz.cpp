@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   // The last byte, when present, picks the options so they are fuzzed too.

@@ -1,7 +1,7 @@
 // The four variants of the sample trip in tests/fixtures/lkj/ parse to the same content.
 #include <gtest/gtest.h>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "parser_test_util.h"
 
 namespace ltd::ingest {

@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "ingest/ingest_files.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "ingest/xls_reader.h"
 #include "parser_test_util.h"
 #include "service/store/store.h"

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <string>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace ltd::ingest {
 namespace {

@@ -10,7 +10,7 @@
 #include "ingest/columns.h"
 #include "ingest/events.h"
 #include "ingest/lkj_fields.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "parser_test_util.h"
 
 namespace ltd::ingest {

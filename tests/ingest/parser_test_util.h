@@ -9,7 +9,7 @@
 #include <string>
 
 #include "ingest/columns.h"
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace ltd::ingest::testing {
 

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <string>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "service/store/sha256.h"
 #include "service/store/sqlite.h"
 

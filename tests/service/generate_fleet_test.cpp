@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 
 namespace fs = std::filesystem;
 

@@ -8,7 +8,7 @@
 #include <map>
 #include <memory>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "service/gen/brake_valve.h"
 #include "service/gen/driver.h"
 #include "service/gen/plant.h"

@@ -18,6 +18,7 @@
 #include "service/store/lines.h"
 #include "service/store/sqlite.h"
 #include "service/store/store.h"
+#include "tests/read_file.h"
 
 namespace {
 
@@ -45,12 +46,7 @@ nlohmann::json json_of(const std::string& out) {
     if (!line.empty() && line[0] == '{') return nlohmann::json::parse(line);
   return nullptr;
 }
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using ltd::testutil::slurp;
 
 class LineInferCli : public ::testing::Test {
  protected:

@@ -8,7 +8,7 @@
 
 #include <cmath>
 
-#include "ingest/lkj_record.h"
+#include "ingest/lkj_parser.h"
 #include "service/store/trip_loader.h"
 #include "tests/service/score_test_util.h"
 
