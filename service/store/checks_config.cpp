@@ -39,7 +39,9 @@ void apply_checks_config(std::string_view text, const std::string& file,
     if (key == "thresholds") {
       if (!value.is_object()) fail(file, "thresholds", "must be an object of name: number");
       auto table = analysis::check_option_table(ro, co);
-      for (const auto& [name, v] : value.items()) {
+      for (const auto& [key_name, v] : value.items()) {
+        // A named copy: clang 14 cannot capture a structured binding in a lambda.
+        const std::string& name = key_name;
         const std::string where = "thresholds." + name;
         auto it = std::find_if(table.begin(), table.end(),
                                [&](const analysis::NamedOption& n) { return name == n.name; });
