@@ -59,6 +59,7 @@ file(GLOB_RECURSE LTD_DATA_FILES CONFIGURE_DEPENDS
 file(GLOB LTD_SCHEMA_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/schema/*.sql)
 ltd_embed_files(ltd_embedded ${CMAKE_SOURCE_DIR} ${LTD_DATA_FILES} ${LTD_SCHEMA_FILES})
 
+add_subdirectory(util)
 add_subdirectory(engine)
 add_subdirectory(ingest)
 add_subdirectory(service)

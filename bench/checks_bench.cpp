@@ -31,7 +31,7 @@
 #include "embedded.h"
 #include "engine/analysis/checks.h"
 #include "engine/analysis/train_class.h"
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "ingest/lkj_parser.h"
 #include "service/store/lines.h"
 #include "service/store/scoring_batch.h"

@@ -37,7 +37,7 @@
 #include <sstream>
 #include <string>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "ingest/ingest_synth.h"
 #include "service/store/store.h"
 

@@ -34,7 +34,7 @@
 
 #include "bench/fleet_files.h"
 #include "embedded.h"
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/store/lines.h"
 #include "service/store/scoring_batch.h"
 

@@ -419,14 +419,14 @@ class Decoder {
     // §2.1 start date and time.
     const std::int64_t yy = bcd(0x02, 1, "start date"), mo = bcd(0x03, 1, "start date"),
                        dd = bcd(0x04, 1, "start date");
-    if (!valid_date(static_cast<int>(2000 + yy), static_cast<int>(mo), static_cast<int>(dd)))
+    if (!util::valid_date(static_cast<int>(2000 + yy), static_cast<int>(mo), static_cast<int>(dd)))
       fail(0x02, "start date", "not a date");
     const std::int64_t tod = time_of_day_ms(0x05);
     char date[40];  // room for any int: GCC cannot see the valid_date bound above
     std::snprintf(date, sizeof date, "%04d-%02d-%02d", static_cast<int>(2000 + yy),
                   static_cast<int>(mo), static_cast<int>(dd));
     h.start_date = date;
-    day_ = days_from_civil(2000 + yy, static_cast<unsigned>(mo), static_cast<unsigned>(dd));
+    day_ = util::days_from_civil(2000 + yy, static_cast<unsigned>(mo), static_cast<unsigned>(dd));
     prev_tod_ = tod;
     char start[48];
     std::snprintf(start, sizeof start, "%s %02lld:%02lld:%02lld", date,

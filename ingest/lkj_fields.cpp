@@ -150,7 +150,7 @@ bool parse_date(std::string_view s, int* y, int* m, int* d) {
     if (!digits(s, &i, 2, m) || !digits(s, &i, 2, d)) return false;
   }
   if (i != s.size() && s[i] != ' ' && s[i] != 'T') return false;
-  return valid_date(*y, *m, *d);
+  return util::valid_date(*y, *m, *d);
 }
 
 bool parse_time_cell(std::string_view s, TimeCell* out) {
@@ -163,7 +163,7 @@ bool parse_time_cell(std::string_view s, TimeCell* out) {
   int y, m, d;
   if (!parse_date(s.substr(0, split), &y, &m, &d)) return false;
   if (!parse_clock(trim_spaces(s.substr(split + 1)), &out->ms_of_day)) return false;
-  out->day = days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
+  out->day = util::days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
   return true;
 }
 

@@ -5,7 +5,7 @@
 #include <optional>
 #include <string_view>
 
-#include "ingest/civil_date.h"  // days_from_civil, valid_date
+#include "util/civil_date.h"  // util::days_from_civil, util::valid_date
 #include "ingest/lkj_parser.h"
 
 namespace ltd::ingest {

@@ -69,7 +69,7 @@ std::optional<std::int64_t> date_in_text(std::string_view v) {
     }
     int y, m, d;
     if (parse_date(v.substr(i, e - i), &y, &m, &d)) {
-      return days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
+      return util::days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
     }
   }
   return std::nullopt;
@@ -136,7 +136,7 @@ FileNameFacts parse_file_name(std::string_view path) {
   if (ext.size() == 4 && all(ext, false)) {
     const int month = (ext[0] - '0') * 10 + (ext[1] - '0');
     const int day = (ext[2] - '0') * 10 + (ext[3] - '0');
-    if (!valid_date(2000, month, day)) return r;  // 2000 is a leap year: 02-29 allowed
+    if (!util::valid_date(2000, month, day)) return r;  // 2000 is a leap year: 02-29 allowed
     r.month = month;
     r.day = day;
   } else {
@@ -532,7 +532,7 @@ void Parser::apply_facts() {
   if (time_only_rows_ && h.start_date) {
     int y, m, d;
     parse_date(*h.start_date, &y, &m, &d);
-    const std::int64_t day = days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
+    const std::int64_t day = util::days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
     if (day != start_base_day_) {
       warn_at(0, 0, "开车日期",
               "the trip date " + *h.start_date +
@@ -551,7 +551,7 @@ void Parser::start_time_base() {
   for (const Fact& f : facts_) {
     int y, m, d;
     if (header_key_for(f.key) == HeaderKey::kStartDate && parse_date(trim_ws(f.value), &y, &m, &d)) {
-      base_day_ = days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
+      base_day_ = util::days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d));
       base_source_ = f.key;
       start_base_day_ = base_day_;
       return;
@@ -569,7 +569,7 @@ void Parser::start_time_base() {
   const FileNameFacts fn = parse_file_name(options_.file_name);
   if (fn.month > 0) {
     base_day_ =
-        days_from_civil(1970, static_cast<unsigned>(fn.month), static_cast<unsigned>(fn.day));
+        util::days_from_civil(1970, static_cast<unsigned>(fn.month), static_cast<unsigned>(fn.day));
     base_source_ = "the file name";
   }
   start_base_day_ = base_day_;

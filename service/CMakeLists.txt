@@ -4,7 +4,15 @@ add_library(ltd_store STATIC ${LTD_STORE_SOURCES})
 target_include_directories(ltd_store PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 content addresses (Debian libssl-dev)
 target_link_libraries(ltd_store PUBLIC SQLite::SQLite3 nlohmann_json::nlohmann_json ltd_embedded Threads::Threads
-                      OpenSSL::Crypto ltd_engine ltd_analysis)
+                      OpenSSL::Crypto ltd_engine ltd_analysis ltd_util)
+
+# ltd_ingest_pipeline: the ingest pipeline (service/ingest/): files and bytes
+# parsed by ltd_ingest and appended to the event store, one transaction per file.
+# Its own stage, so the parser links no store and the store knows no format.
+file(GLOB LTD_INGEST_PIPELINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ingest/*.cpp)
+add_library(ltd_ingest_pipeline STATIC ${LTD_INGEST_PIPELINE_SOURCES})
+target_include_directories(ltd_ingest_pipeline PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(ltd_ingest_pipeline PUBLIC ltd_ingest ltd_store ltd_util)
 
 # ltd_http: the HTTP server, alone in its own library so httplib.h is compiled
 # in as few translation units as possible.
@@ -12,7 +20,7 @@ file(GLOB LTD_HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/*.
 if(LTD_HTTP_SOURCES)
   add_library(ltd_http STATIC ${LTD_HTTP_SOURCES})
   target_include_directories(ltd_http PUBLIC ${CMAKE_SOURCE_DIR})
-  target_link_libraries(ltd_http PUBLIC ltd_ingest ltd_store ltd_engine ltd_embedded PRIVATE PkgConfig::HTTPLIB
+  target_link_libraries(ltd_http PUBLIC ltd_ingest_pipeline ltd_store ltd_engine ltd_embedded PRIVATE PkgConfig::HTTPLIB
                         PkgConfig::XLSXWRITER)
 endif()
 
@@ -36,7 +44,7 @@ cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL ltd_gen_link_tests)
 file(GLOB LTD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(ltdscore ${LTD_CLI_SOURCES})
 set_target_properties(ltdscore PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-target_link_libraries(ltdscore PRIVATE ltd_ingest ltd_store ltd_engine ltd_gen ltd_optimize CLI11::CLI11
+target_link_libraries(ltdscore PRIVATE ltd_ingest_pipeline ltd_ingest ltd_store ltd_engine ltd_gen ltd_optimize CLI11::CLI11
                       Threads::Threads)
 if(TARGET ltd_http)
   target_link_libraries(ltdscore PRIVATE ltd_http)

@@ -19,10 +19,10 @@ function(ltd_test_suite name dir)
 endfunction()
 
 ltd_test_suite(ltd_engine_tests engine ltd_engine)
-ltd_test_suite(ltd_ingest_tests ingest ltd_ingest ltd_store ltd_engine)
-ltd_test_suite(ltd_service_tests service ltd_ingest ltd_store ltd_engine)
+ltd_test_suite(ltd_ingest_tests ingest ltd_ingest ltd_ingest_pipeline ltd_store ltd_engine)
+ltd_test_suite(ltd_service_tests service ltd_ingest ltd_ingest_pipeline ltd_store ltd_engine)
 ltd_test_suite(ltd_analysis_tests analysis ltd_analysis ltd_engine ltd_ingest ltd_store)
-ltd_test_suite(ltd_http_tests http ltd_http ltd_store PkgConfig::HTTPLIB)
+ltd_test_suite(ltd_http_tests http ltd_http ltd_ingest_pipeline ltd_store PkgConfig::HTTPLIB)
 ltd_test_suite(ltd_optimize_tests optimize ltd_optimize ltd_analysis ltd_engine)
 
 # End-to-end: ONE really-scored store per ctest run (fixture e2e_store, built
@@ -34,7 +34,7 @@ add_test(NAME e2e_store_setup
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/make_store.sh $<TARGET_FILE:ltdscore>
                  ${CMAKE_SOURCE_DIR} ${LTD_E2E_DIR})
 set_tests_properties(e2e_store_setup PROPERTIES FIXTURES_SETUP e2e_store TIMEOUT 1200)
-ltd_test_suite(ltd_e2e_tests e2e ltd_http ltd_ingest ltd_store ltd_engine PkgConfig::HTTPLIB
+ltd_test_suite(ltd_e2e_tests e2e ltd_http ltd_ingest_pipeline ltd_ingest ltd_store ltd_engine PkgConfig::HTTPLIB
                PROPERTIES FIXTURES_REQUIRED e2e_store)
 if(TARGET ltd_e2e_tests)
   target_compile_definitions(ltd_e2e_tests PRIVATE LTD_E2E_DIR_DEFAULT="${LTD_E2E_DIR}")
@@ -82,5 +82,5 @@ endif()
 # batch, concurrent ingest + batch + API, a full disk (SQLite I/O error loops
 # through a VFS shim; a real tmpfs where mounting is allowed). Bounded: a few
 # minutes on 2 cores.
-ltd_test_suite(ltd_reliability_tests reliability ltd_http ltd_ingest ltd_store ltd_engine
+ltd_test_suite(ltd_reliability_tests reliability ltd_http ltd_ingest_pipeline ltd_ingest ltd_store ltd_engine
                PkgConfig::HTTPLIB PROPERTIES TIMEOUT 900)

@@ -2,19 +2,35 @@
 """The include rule of ltdscore (README "Layout"), checked on every quoted #include.
 
 Every source file belongs to a stage: its top-level folder, or for service/ the
-sub-folder (service/store, service/http, service/cli, service/gen), and the engine's
-sub-libraries engine/analysis and engine/optimize are stages of their own. Two rules:
+sub-folder (service/store, service/ingest, service/http, service/cli, service/gen),
+and the engine's sub-libraries engine/analysis and engine/optimize are stages of their
+own. The layout, leaves first:
+
+  util/             small pure helpers every stage may include (calendar, timing, ...)
+  engine/           the dynamics; engine/analysis/ and engine/optimize/ on top of it
+  ingest/           the LKJ parser and binary decoder: bytes -> engine/analysis/trip_record.h
+  service/store/    the event store (SQLite); knows no file format
+  service/ingest/   the pipeline parser -> store (ingest/ + service/store/)
+  service/gen/      the synthetic-fleet generator
+  service/http/, service/cli/, tests/, bench/   the edges
+
+Four rules:
 
   1. engine:   no file of engine/, engine/analysis/ or engine/optimize/ includes a file
-               of ingest/, service/ (store, http, cli, gen), gen/, tests/ or bench/:
-               the engine is pure and depends on nothing but itself and the
-               build's embedded data (cmake/include).
-  2. acyclic:  the graph of stages (an arrow A -> B when a file of A includes a file
+               of ingest/, service/ (store, ingest, http, cli, gen), gen/, tests/ or
+               bench/: the engine is pure and depends on nothing but itself, util/ and
+               the build's embedded data (cmake/include).
+  2. parser:   no file of ingest/ includes a file of service/ (store, ingest, http,
+               cli, gen), gen/, tests/ or bench/: the parser is pure too (bytes in,
+               records out) and links no store; the pipeline that stores what it
+               parses is service/ingest/.
+  3. leaf:     no file of util/ includes a file of another stage.
+  4. acyclic:  the graph of stages (an arrow A -> B when a file of A includes a file
                of B) has no cycle.
 
 A forbidden include is printed as `file:line: rule: ...` and the check fails.
-Today's known violations are listed, one per line, in tools/include_allowlist.txt
-("includer -> included"); the restructure of the layout removes them. An allowlist
+Known violations would be listed, one per line, in tools/include_allowlist.txt
+("includer -> included"); the restructure of the layout emptied it. An allowlist
 line that no longer names a violation also fails the check, so the list only shrinks.
 
 Usage: tools/check_includes.py [--root DIR] [--allowlist FILE] [--graph]
@@ -35,6 +51,11 @@ ENGINE_STAGES = {"engine", "engine/analysis", "engine/optimize"}
 # Stages the engine must not include (rule 1). Any service/ sub-folder counts, and
 # gen/ covers the generator wherever it lives (service/gen/ today).
 ENGINE_FORBIDDEN_PREFIXES = ("ingest", "service", "gen", "tests", "bench")
+# The parser's stage and what it must not include (rule 2).
+PARSER_STAGE = "ingest"
+PARSER_FORBIDDEN_PREFIXES = ("service", "gen", "tests", "bench")
+# The leaf every stage may include (rule 3): it includes no other stage.
+LEAF_STAGE = "util"
 INCLUDE_RE = re.compile(r'^\s*#\s*include\s*"([^"]+)"')
 # Directories searched for a quoted include after the includer's own folder,
 # as the CMake targets set them (target_include_directories).
@@ -115,6 +136,14 @@ def breaks_engine_rule(a, b):
     return a in ENGINE_STAGES and b.split("/")[0] in ENGINE_FORBIDDEN_PREFIXES
 
 
+def breaks_parser_rule(a, b):
+    return a == PARSER_STAGE and b.split("/")[0] in PARSER_FORBIDDEN_PREFIXES
+
+
+def breaks_leaf_rule(a, b):
+    return a == LEAF_STAGE and b != LEAF_STAGE
+
+
 def violations(edges):
     """[(includer, line, included, rule, message)], in file order."""
     arrows, nodes = {}, set()
@@ -140,7 +169,18 @@ def violations(edges):
             found.append((src, line, dst, "engine",
                           f"the engine ({a}/) includes {b}/ ({dst}); the engine depends on no "
                           f"I/O stage, the generator, tests or bench"))
-        elif comp[a] == comp[b]:
+            continue
+        # Rules 2 and 3 leave the arrow in the graph: an arrow that also closes a
+        # cycle is reported under both rules.
+        if breaks_parser_rule(a, b):
+            found.append((src, line, dst, "parser",
+                          f"the parser ({a}/) includes {b}/ ({dst}); the parser depends on no "
+                          f"store, pipeline, server, generator, tests or bench"))
+        if breaks_leaf_rule(a, b):
+            found.append((src, line, dst, "leaf",
+                          f"{a}/ includes {b}/ ({dst}); {a}/ is the leaf every stage may "
+                          f"include and includes no other stage"))
+        if comp[a] == comp[b]:
             cycle = " <-> ".join(sorted(members[comp[a]]))
             found.append((src, line, dst, "acyclic",
                           f"{a}/ includes {b}/ ({dst}) and {b}/ reaches {a}/ back: "

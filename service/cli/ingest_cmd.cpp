@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/cli/command.h"
 
 namespace {

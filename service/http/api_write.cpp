@@ -6,7 +6,7 @@
 #include <mutex>
 #include <thread>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/http/api_util.h"
 #include "service/http/context.h"
 #include "service/store/scoring_batch.h"

@@ -1,6 +1,6 @@
 #include "service/store/text_parse.h"
 
-#include "ingest/civil_date.h"
+#include "util/civil_date.h"
 
 #include <charconv>
 #include <cmath>
@@ -29,8 +29,8 @@ std::optional<std::int64_t> parse_iso_date_ms(std::string_view s) {
     return v;
   };
   const int y = num(0, 4), m = num(5, 2), d = num(8, 2);
-  if (y < 1970 || !ingest::valid_date(y, m, d)) return std::nullopt;
-  return ingest::days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d)) *
+  if (y < 1970 || !util::valid_date(y, m, d)) return std::nullopt;
+  return util::days_from_civil(y, static_cast<unsigned>(m), static_cast<unsigned>(d)) *
          86'400'000;
 }
 

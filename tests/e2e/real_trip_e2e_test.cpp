@@ -10,7 +10,7 @@
 
 #include <filesystem>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/store/scoring_batch.h"
 #include "service/store/store.h"
 #include "tests/analysis/real_lkj.h"

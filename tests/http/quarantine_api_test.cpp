@@ -11,7 +11,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/store/scoring_batch.h"
 #include "tests/e2e/loopback_server.h"
 

@@ -16,7 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "ingest/lkj_binary.h"
 #include "ingest/lkj_fields.h"
 #include "service/store/store.h"
@@ -131,7 +131,7 @@ class Builder {
 };
 
 std::int64_t ms(int y, int mo, int d, int h, int mi, int s) {
-  return ltd::ingest::days_from_civil(y, static_cast<unsigned>(mo), static_cast<unsigned>(d)) *
+  return ltd::util::days_from_civil(y, static_cast<unsigned>(mo), static_cast<unsigned>(d)) *
              kMsPerDay +
          ((h * 60 + mi) * 60 + s) * 1000LL;
 }

@@ -7,7 +7,7 @@
 #include <chrono>
 #include <future>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/store/store.h"
 #include "store_test_util.h"
 #include "tests/ingest/store_proc_util.h"

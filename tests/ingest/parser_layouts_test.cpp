@@ -4,7 +4,7 @@
 // same trip.
 #include <gtest/gtest.h>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "ingest/lkj_parser.h"
 #include "ingest/xls_reader.h"
 #include "parser_test_util.h"

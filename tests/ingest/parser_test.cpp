@@ -817,11 +817,11 @@ TEST(ParserFields, Numbers) {
 }
 
 TEST(ParserFields, DaysFromCivil) {
-  EXPECT_EQ(days_from_civil(1970, 1, 1), 0);
-  EXPECT_EQ(days_from_civil(2016, 12, 14), 17149);
-  EXPECT_EQ(days_from_civil(2000, 3, 1), 11017);
-  EXPECT_TRUE(valid_date(2016, 2, 29));
-  EXPECT_FALSE(valid_date(2015, 2, 29));
+  EXPECT_EQ(util::days_from_civil(1970, 1, 1), 0);
+  EXPECT_EQ(util::days_from_civil(2016, 12, 14), 17149);
+  EXPECT_EQ(util::days_from_civil(2000, 3, 1), 11017);
+  EXPECT_TRUE(util::valid_date(2016, 2, 29));
+  EXPECT_FALSE(util::valid_date(2015, 2, 29));
 }
 
 }  // namespace

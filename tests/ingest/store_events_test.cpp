@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/store/store.h"
 #include "store_test_util.h"
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "ingest/encoding.h"
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/store/store.h"
 #include "service/store/trip_identity.h"
 #include <nlohmann/json.hpp>

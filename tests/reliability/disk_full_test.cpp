@@ -6,7 +6,7 @@
 // and finishing the work gives a clean run's content.
 #include <sys/mount.h>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/store/scoring_batch.h"
 #include "tests/reliability/fault_vfs.h"
 #include "tests/reliability/reliability_util.h"

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 #include "service/store/analysis_store.h"
 #include "service/store/lines.h"
 #include "service/store/scoring_batch.h"

@@ -70,6 +70,38 @@ class IncludeRule(unittest.TestCase):
                 self.assertEqual(rc, 1, out)
                 self.assertIn("engine/optimize/cycle.cpp:1: include rule 'engine' broken", out)
 
+    def test_engine_and_parser_may_include_util(self):
+        write(self.root, "util/elapsed.h", "#pragma once\n#include <chrono>\n")
+        write(self.root, "engine/optimize/ga.cpp", '#include "util/elapsed.h"\n')
+        write(self.root, "ingest/parser.cpp", '#include "util/elapsed.h"\n')
+        rc, out = self.check()
+        self.assertEqual(rc, 0, out)
+
+    def test_parser_including_a_service_stage_fails(self):
+        for target in ("service/http/api.h", "service/ingest/ingest_files.h", "service/gen/driver.h",
+                       "tests/util.h", "bench/count_sink.h"):
+            with self.subTest(target=target):
+                write(self.root, target, "#pragma once\n")
+                write(self.root, "ingest/parser.cpp", f'#include <string>\n#include "{target}"\n')
+                rc, out = self.check()
+                self.assertEqual(rc, 1, out)
+                self.assertIn("ingest/parser.cpp:2: include rule 'parser' broken", out)
+
+    def test_parser_arrow_that_closes_a_cycle_is_reported_under_both_rules(self):
+        write(self.root, "ingest/ingest_files.h", '#pragma once\n#include "service/store/store.h"\n')
+        rc, out = self.check()
+        self.assertEqual(rc, 1, out)
+        self.assertIn("ingest/ingest_files.h:2: include rule 'parser' broken", out)
+        self.assertIn("ingest/ingest_files.h:2: include rule 'acyclic' broken", out)
+
+    def test_util_including_another_stage_fails(self):
+        write(self.root, "util/elapsed.h", '#pragma once\n#include "engine/units.h"\n')
+        write(self.root, "util/clock.h", '#pragma once\n#include "elapsed.h"\n')  # own folder
+        rc, out = self.check()
+        self.assertEqual(rc, 1, out)
+        self.assertIn("util/elapsed.h:2: include rule 'leaf' broken", out)
+        self.assertNotIn("util/clock.h", out)
+
     def test_cycle_between_stages_fails_on_both_arrows(self):
         write(self.root, "ingest/ingest_files.h", '#pragma once\n\n#include "service/store/store.h"\n')
         rc, out = self.check()

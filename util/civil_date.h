@@ -1,10 +1,12 @@
 #pragma once
 // The proleptic Gregorian calendar, header-only so that every stage that reads a
-// date (the export parser, the binary decoder, the CLI and API parameters) uses
-// the same rules without linking the parser.
+// date (the export parser, the binary decoder, the store's text parameters of the
+// CLI and API) uses the same rules. A calendar belongs to no stage: it lives in
+// util/, the leaf every stage may include, so the store reads dates without
+// depending on the parser.
 #include <cstdint>
 
-namespace ltd::ingest {
+namespace ltd::util {
 
 // Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's days_from_civil,
 // http://howardhinnant.github.io/date_algorithms.html#days_from_civil).
@@ -25,4 +27,4 @@ constexpr bool valid_date(int y, int m, int d) {
   return d <= kDays[m - 1] + (m == 2 && leap ? 1 : 0);
 }
 
-}  // namespace ltd::ingest
+}  // namespace ltd::util

@@ -1,4 +1,4 @@
-#include "ingest/ingest_files.h"
+#include "service/ingest/ingest_files.h"
 
 #include <fcntl.h>
 #include <sys/mman.h>
