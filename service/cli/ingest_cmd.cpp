@@ -6,8 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "service/ingest/ingest_files.h"
 #include "service/cli/command.h"
+#include "service/ingest/ingest_files.h"
+#include "service/ingest/input_walk.h"
 
 namespace {
 

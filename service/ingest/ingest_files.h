@@ -1,5 +1,7 @@
 #pragma once
-// The ingest pipeline: LKJ export files -> append-only event store.
+// The ingest pipeline: LKJ export files -> append-only event store. It joins
+// the parser (ingest/, which knows no store) to the store (service/store/,
+// which knows no format); the directory walk is input_walk.h.
 //
 // One SQLite transaction per file: read bytes, SHA-256, duplicate check,
 // parse_lkj, insert files + trips + records, commit. A file that does not parse
@@ -69,13 +71,6 @@ IngestResult ingest_bytes(store::Store& store, std::string_view bytes, const std
 // refuses, SqliteError for store failures; nothing is written on throw.
 IngestResult store_parsed(store::Store& store, const ParsedFile& parsed, const std::string& name,
                           const std::string& bytes_sha256, std::int64_t size);
-
-// Expands files and directories into the files to ingest: directories are
-// walked recursively in sorted (byte-wise path) order, hidden entries (name
-// starting with '.') and generator truth files (*.truth.json) skipped, only
-// regular files kept. A given path that does
-// not exist is kept as is (ingest_file reports it rejected).
-std::vector<std::filesystem::path> expand_inputs(const std::vector<std::string>& paths);
 
 // Trip identity (docs/store.md): a binary record and a text export hold the same
 // trip when it starts at the same second, ends within this of it, and train number,

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "service/ingest/ingest_files.h"
+#include "service/ingest/input_walk.h"
 #include "service/store/store.h"
 #include "store_test_util.h"
 #include "tests/ingest/store_proc_util.h"
