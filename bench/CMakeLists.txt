@@ -8,3 +8,7 @@ foreach(f IN LISTS benches)
   target_compile_definitions(${n} PRIVATE LTDSCORE_BIN="$<TARGET_FILE:ltdscore>"
                              LTD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endforeach()
+# The optimiser bench also needs the optimiser.
+if(TARGET optimize_bench)
+  target_link_libraries(optimize_bench PRIVATE ltd_optimize)
+endif()

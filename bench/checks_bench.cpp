@@ -76,7 +76,7 @@ struct Cost {
 
 // CPU seconds of one run_checks pass over this trip (best of `repeat` passes
 // of `inner` calls, so a descheduled moment does not count).
-Cost check_cost(const ingest::TripHeader& header, const std::vector<ingest::RecordRow>& rows,
+Cost check_cost(const analysis::TripHeader& header, const std::vector<analysis::RecordRow>& rows,
                 int repeat) {
   const analysis::ControlTimeline tl = analysis::build_timeline(header, rows);
   const analysis::TrainClass train = analysis::classify_train(header);

@@ -8,7 +8,7 @@
 namespace ltd::ingest {
 
 enum class Column {
-  kUnknown,  // kept in RecordRow::extra
+  kUnknown,  // kept in analysis::RecordRow::extra
   kSeq,
   kTime,
   kEvent,
@@ -34,7 +34,7 @@ enum class Column {
 };
 
 enum class HeaderKey {
-  kUnknown,  // kept in TripHeader::facts only
+  kUnknown,  // kept in analysis::TripHeader::facts only
   kFileHeader,
   kVendor,
   kServiceRole,

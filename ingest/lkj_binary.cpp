@@ -415,7 +415,7 @@ class Decoder {
     meta_.km_unit = "m";
     meta_.columns = {"时间", "事件",   "交路id", "公里标", "距离", "信号", "信号机", "信号类型", "速度",
                      "限速", "工况",   "管压",   "缸压",   "转速/电流", "均缸1", "均缸2", "其他"};
-    TripHeader& h = meta_.header;
+    analysis::TripHeader& h = meta_.header;
     // §2.1 start date and time.
     const std::int64_t yy = bcd(0x02, 1, "start date"), mo = bcd(0x03, 1, "start date"),
                        dd = bcd(0x04, 1, "start date");

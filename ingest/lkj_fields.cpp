@@ -230,9 +230,9 @@ bool parse_handle_state(std::string_view s, HandleState* out) {
     out->neutral = true;
   }
   out->direction = direction;
-  out->mode = HandleMode::Idle;
+  out->mode = analysis::HandleMode::Idle;
   if (out->neutral != true && traction != brake) {
-    out->mode = traction ? HandleMode::Traction : HandleMode::Brake;
+    out->mode = traction ? analysis::HandleMode::Traction : analysis::HandleMode::Brake;
   }
   return true;
 }

@@ -328,7 +328,7 @@ void Parser::map_columns(std::int64_t header_line) {
 }
 
 void Parser::apply_fact(const Fact& f, HeaderKey key) {
-  TripHeader& h = out_.header;
+  analysis::TripHeader& h = out_.header;
   const std::string_view v = trim_ws(f.value);
   if (v.empty()) return;
   auto text = [&](std::optional<std::string>& dst) {
@@ -502,7 +502,7 @@ void Parser::apply_fact(const Fact& f, HeaderKey key) {
 }
 
 void Parser::apply_facts() {
-  TripHeader& h = out_.header;
+  analysis::TripHeader& h = out_.header;
   // Explicit facts first, then the combined 客货/本补 ones: an explicit 车次 wins.
   for (int pass = 0; pass < 2; ++pass) {
     for (const Fact& f : facts_) {
@@ -914,30 +914,30 @@ ParsedFile Parser::run() {
   return std::move(out_);
 }
 
-// parse_lkj's sink: every row into a RecordRow, km converted once the unit is known.
+// parse_lkj's sink: every row into an analysis::RecordRow, km converted once the unit is known.
 class CollectSink final : public RowSink {
  public:
   explicit CollectSink(std::size_t expected_rows) {
     rows_.reserve(expected_rows);
-    // Rows are large (sizeof(RecordRow) ~ 520 B): a 1 M-row export touches ~0.5 GB of
+    // Rows are large (sizeof(analysis::RecordRow) ~ 520 B): a 1 M-row export touches ~0.5 GB of
     // fresh memory, and 4 KiB page faults then cost more than parsing.
-    if (rows_.capacity() * sizeof(RecordRow) >= (std::size_t{8} << 20)) {
-      advise_huge_pages(rows_.data(), rows_.capacity() * sizeof(RecordRow));
+    if (rows_.capacity() * sizeof(analysis::RecordRow) >= (std::size_t{8} << 20)) {
+      advise_huge_pages(rows_.data(), rows_.capacity() * sizeof(analysis::RecordRow));
     }
   }
   void begin(const ParsedFile&) override {}
   void row(const RowView& v) override { fill_record_row(v, rows_.emplace_back()); }
   void end(const ParsedFile& meta) override {
     if (meta.km_unit == "km") {
-      for (RecordRow& r : rows_) {
+      for (analysis::RecordRow& r : rows_) {
         if (r.km_post_m) r.km_post_m = km_post_metres(*r.km_post_m, "km");
       }
     }
   }
-  std::vector<RecordRow> take() { return std::move(rows_); }
+  std::vector<analysis::RecordRow> take() { return std::move(rows_); }
 
  private:
-  std::vector<RecordRow> rows_;
+  std::vector<analysis::RecordRow> rows_;
 };
 
 }  // namespace

@@ -15,10 +15,8 @@
 
 namespace ltd::ingest {
 
-// The record types live in the engine's leaf header; the parser's names for them.
-using analysis::HandleMode;
-using analysis::RecordRow;
-using analysis::TripHeader;
+// The record types (analysis::TripHeader, analysis::RecordRow, analysis::HandleMode)
+// live in the engine's leaf header engine/analysis/trip_record.h, named there.
 
 // Something the parser accepted but could not interpret: an unknown word in a text
 // column (handle, event, signal), a header value that is not what its key expects, a
@@ -37,8 +35,8 @@ struct ParsedFile {
   char separator = ',';      // ',' or '\t'
   std::string km_unit;       // "m" | "km" as decided for this file
   std::vector<std::string> columns;  // header names as found (UTF-8)
-  TripHeader header;
-  std::vector<RecordRow> rows;
+  analysis::TripHeader header;
+  std::vector<analysis::RecordRow> rows;
   std::vector<ParseWarning> warnings;  // the first kMaxWarnings, in line order
   std::int64_t warning_count = 0;      // all of them
 };
@@ -71,7 +69,7 @@ ParsedFile parse_lkj(std::string_view bytes, const ParseOptions& options = {});
 // ---- Streaming form (the ingest path): no row vector is materialised.
 
 // One record row as the streaming parser hands it over. Same fields and meaning as
-// RecordRow except: text fields are views (empty = absent), `km_post` is the value as
+// analysis::RecordRow except: text fields are views (empty = absent), `km_post` is the value as
 // written (the file's unit is decided at the end, see RowSink), and `extra` pairs the
 // header name with the raw text.
 struct RowView {
@@ -87,7 +85,7 @@ struct RowView {
       eq_res_kpa, eq_res2_kpa, rpm_current;
   std::optional<bool> neutral;
   std::optional<int> direction;
-  std::optional<HandleMode> mode;
+  std::optional<analysis::HandleMode> mode;
   std::span<const std::pair<std::string_view, std::string_view>> extra;
   // True when every view stays valid until RowSink::end returns (they point into the
   // decoded text or the column names); false when some point into per-row scratch

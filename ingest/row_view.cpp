@@ -2,7 +2,7 @@
 
 namespace ltd::ingest {
 
-void fill_record_row(const RowView& v, RecordRow& r) {
+void fill_record_row(const RowView& v, analysis::RecordRow& r) {
   auto text = [](std::optional<std::string>& dst, std::string_view s) {
     if (!s.empty()) dst.emplace(s);
   };

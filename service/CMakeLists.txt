@@ -31,13 +31,6 @@ add_library(ltd_gen STATIC ${LTD_GEN_SOURCES})
 target_include_directories(ltd_gen PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(ltd_gen PUBLIC ltd_store ltd_engine ltd_embedded nlohmann_json::nlohmann_json
                       Threads::Threads)
-# tests/ is configured after this folder: link the service tests once it exists.
-function(ltd_gen_link_tests)
-  if(TARGET ltd_service_tests)
-    target_link_libraries(ltd_service_tests PRIVATE ltd_gen)
-  endif()
-endfunction()
-cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL ltd_gen_link_tests)
 
 # The one executable: git-style subcommands, each in its own file in cli/
 # that registers itself (see cli/command.h).

@@ -19,8 +19,12 @@ function(ltd_test_suite name dir)
 endfunction()
 
 ltd_test_suite(ltd_engine_tests engine ltd_engine)
+ltd_test_suite(ltd_util_tests util ltd_util)
+# tests/ingest/: the parser and decoder (some tests also store what they parse);
+# tests/store/: the event store and the pipeline into it.
 ltd_test_suite(ltd_ingest_tests ingest ltd_ingest ltd_ingest_pipeline ltd_store ltd_engine)
-ltd_test_suite(ltd_service_tests service ltd_ingest ltd_ingest_pipeline ltd_store ltd_engine)
+ltd_test_suite(ltd_store_tests store ltd_ingest_pipeline ltd_ingest ltd_store ltd_optimize ltd_engine)
+ltd_test_suite(ltd_service_tests service ltd_gen ltd_ingest ltd_ingest_pipeline ltd_store ltd_engine)
 ltd_test_suite(ltd_analysis_tests analysis ltd_analysis ltd_engine ltd_ingest ltd_store)
 ltd_test_suite(ltd_http_tests http ltd_http ltd_ingest_pipeline ltd_store PkgConfig::HTTPLIB)
 ltd_test_suite(ltd_optimize_tests optimize ltd_optimize ltd_analysis ltd_engine)

@@ -80,7 +80,7 @@ struct Fleet {
   }
 };
 
-std::unique_ptr<engine::TrainSetup> equivalent_train(const ingest::TripHeader& h) {
+std::unique_ptr<engine::TrainSetup> equivalent_train(const analysis::TripHeader& h) {
   engine::HeaderFacts f;
   f.gross_t = h.gross_t.value_or(0.0);
   f.cars = h.cars.value_or(0);

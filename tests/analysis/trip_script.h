@@ -24,10 +24,10 @@ class TripScript {
   // Current state.
   double t = 0.0, x = 0.0, v = 0.0, accel = 0.0;  // s, m, m/s, m/s²
   double eq = 600.0, pipe = 590.0, cyl = 0.0;
-  ingest::HandleMode mode = ingest::HandleMode::Idle;
+  analysis::HandleMode mode = analysis::HandleMode::Idle;
   double level_pct = 0.0;
   double limit_kmh = 80.0;
-  std::vector<ingest::RecordRow> rows;
+  std::vector<analysis::RecordRow> rows;
 
   explicit TripScript(double standard = 600.0)
       : standard_kpa(standard), eq(standard), pipe(standard - 10.0) {
@@ -38,7 +38,7 @@ class TripScript {
   TruthPoint here() const { return {t, x, speed_kmh()}; }
 
   void row(const std::string& event) {
-    ingest::RecordRow r;
+    analysis::RecordRow r;
     r.line = static_cast<std::int64_t>(rows.size()) + 2;
     r.time_ms = kStartMs + static_cast<std::int64_t>(std::floor(t)) * 1000;
     r.event_name = event;
@@ -46,7 +46,7 @@ class TripScript {
     r.speed_kmh = std::round(speed_kmh());
     r.limit_kmh = limit_kmh;
     r.mode = mode;
-    r.neutral = mode == ingest::HandleMode::Idle;
+    r.neutral = mode == analysis::HandleMode::Idle;
     r.handle_level = level_pct;
     r.pipe_kpa = pipe;
     r.eq_res_kpa = eq;
@@ -77,16 +77,16 @@ class TripScript {
     while (x < pos_m) advance(0.5);
   }
 
-  void handle(ingest::HandleMode m, double pct) {
+  void handle(analysis::HandleMode m, double pct) {
     mode = m;
     level_pct = pct;
     row("手柄级位变化");
   }
   // Traction at `pct` up to `kmh`, then the handle back to idle.
   void depart(double kmh, double pct = 60.0, double a = 0.3) {
-    handle(ingest::HandleMode::Traction, pct);
+    handle(analysis::HandleMode::Traction, pct);
     advance_to_speed(kmh, a);
-    handle(ingest::HandleMode::Idle, 0.0);
+    handle(analysis::HandleMode::Idle, 0.0);
   }
   void set_eq(double p) {
     eq = p;

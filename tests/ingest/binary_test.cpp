@@ -20,8 +20,8 @@
 #include "ingest/lkj_binary.h"
 #include "ingest/lkj_fields.h"
 #include "service/store/store.h"
-#include "tests/ingest/store_proc_util.h"
-#include "tests/ingest/store_test_util.h"
+#include "tests/store/store_proc_util.h"
+#include "tests/store/store_test_util.h"
 
 namespace fs = std::filesystem;
 using ltd::ingest::BinaryStats;
@@ -29,7 +29,7 @@ using ltd::ingest::decode_lkj_binary;
 using ltd::ingest::IngestStatus;
 using ltd::ingest::ParsedFile;
 using ltd::ingest::ParseError;
-using ltd::ingest::RecordRow;
+using ltd::analysis::RecordRow;
 using ltd::store::Store;
 namespace testutil = ltd::testutil;
 

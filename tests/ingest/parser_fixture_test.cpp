@@ -23,7 +23,7 @@ TEST(ParserFixture, Utf8HeaderRowsContent) {
   EXPECT_EQ(f.km_unit, "m");
   ASSERT_EQ(f.columns.size(), 19u);
   EXPECT_EQ(f.columns[0], "序号");
-  const TripHeader& h = f.header;
+  const analysis::TripHeader& h = f.header;
   EXPECT_EQ(h.train_number, "3501");  // from "货本,车次：3501"
   EXPECT_EQ(h.service_kind, "freight");
   EXPECT_EQ(h.loco_role, "main");
@@ -55,7 +55,7 @@ TEST(ParserFixture, Utf8HeaderRowsContent) {
   EXPECT_EQ(h.facts[6].second, "20160吨");
 
   ASSERT_EQ(f.rows.size(), 55u);
-  const RecordRow& r0 = f.rows[0];
+  const analysis::RecordRow& r0 = f.rows[0];
   EXPECT_EQ(r0.line, 23);
   EXPECT_EQ(r0.seq, 1);
   // 2016-12-14 = 17149 days after 1970-01-01 (1481673600 s), plus 08:00:00.
@@ -71,14 +71,14 @@ TEST(ParserFixture, Utf8HeaderRowsContent) {
   EXPECT_EQ(r0.handle_state, "零前");
   EXPECT_EQ(r0.neutral, true);
   EXPECT_EQ(r0.direction, 1);
-  EXPECT_EQ(r0.mode, HandleMode::Idle);
+  EXPECT_EQ(r0.mode, analysis::HandleMode::Idle);
   EXPECT_EQ(r0.pipe_kpa, 600.0);
   EXPECT_EQ(r0.cylinder_kpa, 300.0);
   EXPECT_EQ(r0.other, "版本 V3.2");
   EXPECT_TRUE(r0.extra.empty());
   // The standstill brake test holds 500 kPa before any movement.
   bool held_500 = false;
-  for (const RecordRow& r : f.rows) {
+  for (const analysis::RecordRow& r : f.rows) {
     if (r.pipe_kpa == 500.0) {
       held_500 = true;
       EXPECT_EQ(r.speed_kmh, 0.0);
@@ -87,11 +87,11 @@ TEST(ParserFixture, Utf8HeaderRowsContent) {
   EXPECT_TRUE(held_500);
   // The quoted 其他 with an embedded comma.
   bool restriction = false;
-  for (const RecordRow& r : f.rows) {
+  for (const analysis::RecordRow& r : f.rows) {
     if (r.event_name == "临时限速开始") {
       restriction = true;
       EXPECT_EQ(r.other, "限速45,K356+100");
-      EXPECT_EQ(r.mode, HandleMode::Traction);
+      EXPECT_EQ(r.mode, analysis::HandleMode::Traction);
     }
   }
   EXPECT_TRUE(restriction);

@@ -9,7 +9,7 @@
 #include "ingest/xls_reader.h"
 #include "parser_test_util.h"
 #include "service/store/store.h"
-#include "store_test_util.h"
+#include "tests/store/store_test_util.h"
 
 namespace ltd::ingest {
 namespace {
@@ -102,7 +102,7 @@ TEST(ParserLayouts, EveryFormStoresTheSameTrip) {
 
 TEST(ParserLayouts, Utf8InterleavedHeaderFacts) {
   const ParsedFile f = parse_fixture("layout_utf8_interleaved.xls");
-  const TripHeader& h = f.header;
+  const analysis::TripHeader& h = f.header;
   EXPECT_EQ(h.train_number, "3501");
   EXPECT_EQ(h.service_kind, "freight");
   EXPECT_EQ(h.gross_t, 5600.0);
@@ -124,7 +124,7 @@ TEST(ParserLayouts, Utf8InterleavedHeaderFacts) {
 
 TEST(ParserLayouts, VendorSplitHandleKmAndNegativeDistance) {
   const ParsedFile f = parse_fixture("layout_vendor_split.xls");
-  const TripHeader& h = f.header;
+  const analysis::TripHeader& h = f.header;
   EXPECT_EQ(h.train_number, "27001");
   EXPECT_EQ(h.loco_role, "main");
   EXPECT_EQ(h.driver_id, "1234567");
@@ -141,7 +141,7 @@ TEST(ParserLayouts, VendorSplitHandleKmAndNegativeDistance) {
   EXPECT_EQ(h.facts[8], (std::pair<std::string, std::string>{"IC卡转储时间", "2024-03-05 23:30"}));
   EXPECT_EQ(f.km_unit, "km");
   // The bare decimal code among the header rows is a record, with its code.
-  const RecordRow& code = f.rows.front();
+  const analysis::RecordRow& code = f.rows.front();
   EXPECT_EQ(code.line, 6);
   EXPECT_EQ(code.seq, 5);
   EXPECT_EQ(code.event_name, "37600");
@@ -151,11 +151,11 @@ TEST(ParserLayouts, VendorSplitHandleKmAndNegativeDistance) {
   EXPECT_EQ(code.handle_state, "零中中");  // idle: centre, centre
   EXPECT_EQ(code.neutral, true);
   EXPECT_EQ(code.direction, 0);
-  EXPECT_EQ(code.mode, HandleMode::Idle);
+  EXPECT_EQ(code.mode, analysis::HandleMode::Idle);
   EXPECT_EQ(code.time_ms, k20240305 + hms(23, 40, 0));
   bool negative = false, past_midnight = false;
   std::int64_t prev = 0;
-  for (const RecordRow& r : f.rows) {
+  for (const analysis::RecordRow& r : f.rows) {
     negative = negative || (r.distance_m && *r.distance_m < 0);
     past_midnight = past_midnight || r.time_ms >= k20240305 + kDay;
     EXPECT_GE(r.time_ms, prev) << r.line;

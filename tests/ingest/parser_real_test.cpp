@@ -30,7 +30,7 @@ TEST(ParserReal, SharedUtf8ExportHeaderFacts) {
   ParseOptions o;
   o.file_name = path.string();
   const ParsedFile f = parse_lkj(read_all(path), o);
-  const TripHeader& h = f.header;
+  const analysis::TripHeader& h = f.header;
   EXPECT_EQ(h.train_number, "3501");
   EXPECT_EQ(h.service_kind, "freight");
   EXPECT_EQ(h.loco_role, "main");

@@ -180,7 +180,7 @@ TEST(ParserColumns, ByNameInAnyOrderWithAliasesUnitsAndCase) {
       "7,08:00:00,开车,12,1000,850,X1,出站,绿灯,5,45,非前牵,30%,600kPa,0,600,590,350,hi\n");
   expect_same_content(a, b);
   expect_same_content(a, c);
-  const RecordRow& r = a.rows[0];
+  const analysis::RecordRow& r = a.rows[0];
   EXPECT_EQ(r.seq, 7);
   EXPECT_EQ(r.route_id, "12");
   EXPECT_EQ(r.km_post_m, 1000.0);
@@ -262,7 +262,7 @@ TEST(ParserHeader, RowsAndBlockGiveTheSameHeader) {
       "formation=\"HXD1+105C80+HXD1+105C80\"\n" +
       kRowsHeader + kRecords);
   expect_same_content(rows, block);
-  const TripHeader& h = block.header;
+  const analysis::TripHeader& h = block.header;
   EXPECT_EQ(h.train_number, "3501");
   EXPECT_EQ(h.service_kind, "freight");
   EXPECT_EQ(h.loco_role, "main");
@@ -290,7 +290,7 @@ TEST(ParserHeader, EveryKeyAndAlias) {
       "司机号=11\n司机名=李\n副司机=12\n载重=80.5\n客车=1\n重车=2\n空车=3\n装置号=D9\n"
       "机务段=湖东\n起点站=A站\n终点站=B站\n检测列车管定压=500\nvendor_x=kept\n" +
       kRowsHeader + kRecords);
-  const TripHeader& h = f.header;
+  const analysis::TripHeader& h = f.header;
   EXPECT_EQ(h.service_kind, "passenger");
   EXPECT_EQ(h.loco_role, "assist");
   EXPECT_EQ(h.train_number, "K7");
@@ -356,7 +356,7 @@ TEST(ParserHeader, FactsAmongAndAfterOpeningRecords) {
       "2023-06-04 17:31:11,机车号,5,5,600,\"92,单节\"\n"
       "2023-06-04 17:31:12,检测列车管定压,5,6,600,500\n";
   const ParsedFile f = parse(text);
-  const TripHeader& h = f.header;
+  const analysis::TripHeader& h = f.header;
   EXPECT_EQ(h.train_number, "3501");
   EXPECT_EQ(h.service_kind, "freight");
   EXPECT_EQ(h.loco_role, "main");
@@ -376,7 +376,7 @@ TEST(ParserHeader, FactsAmongAndAfterOpeningRecords) {
   EXPECT_EQ(h.facts, facts);
   // Records: everything that is not a fact, in order; the 37600 row keeps its code.
   std::vector<std::string> events;
-  for (const RecordRow& r : f.rows) events.push_back(r.event_name);
+  for (const analysis::RecordRow& r : f.rows) events.push_back(r.event_name);
   EXPECT_EQ(events, (std::vector<std::string>{"LKJ开始", "定量记录", "37600", "A机、B机版本",
                                               "模式状态", "检测列车管定压", "开车",
                                               "检测列车管定压"}));
@@ -561,23 +561,23 @@ TEST(ParserHandle, CombinedStates) {
     const char* text;
     std::optional<bool> neutral;
     int direction;
-    HandleMode mode;
+    analysis::HandleMode mode;
   };
   const Case cases[] = {
-      {"零前", true, 1, HandleMode::Idle},
-      {"非前牵", false, 1, HandleMode::Traction},
-      {"非前制", false, 1, HandleMode::Brake},
-      {"零后", true, -1, HandleMode::Idle},
-      {"前牵", std::nullopt, 1, HandleMode::Traction},
-      {"非后制", false, -1, HandleMode::Brake},
-      {"零前牵", true, 1, HandleMode::Idle},
-      {"非前", false, 1, HandleMode::Idle},
-      {"零位", true, 0, HandleMode::Idle},
-      {"后 制动", std::nullopt, -1, HandleMode::Brake},
+      {"零前", true, 1, analysis::HandleMode::Idle},
+      {"非前牵", false, 1, analysis::HandleMode::Traction},
+      {"非前制", false, 1, analysis::HandleMode::Brake},
+      {"零后", true, -1, analysis::HandleMode::Idle},
+      {"前牵", std::nullopt, 1, analysis::HandleMode::Traction},
+      {"非后制", false, -1, analysis::HandleMode::Brake},
+      {"零前牵", true, 1, analysis::HandleMode::Idle},
+      {"非前", false, 1, analysis::HandleMode::Idle},
+      {"零位", true, 0, analysis::HandleMode::Idle},
+      {"后 制动", std::nullopt, -1, analysis::HandleMode::Brake},
   };
   for (const Case& c : cases) {
     const ParsedFile f = parse(std::string("时间,事件,速度,工况\n08:00:00,a,0,") + c.text + "\n");
-    const RecordRow& r = f.rows[0];
+    const analysis::RecordRow& r = f.rows[0];
     EXPECT_EQ(r.handle_state, c.text);
     EXPECT_EQ(r.neutral, c.neutral) << c.text;
     EXPECT_EQ(r.direction, c.direction) << c.text;
@@ -620,13 +620,13 @@ TEST(ParserHandle, CentreInSplitColumns) {
   EXPECT_EQ(f.rows[0].handle_state, "零中中");
   EXPECT_EQ(f.rows[0].neutral, true);
   EXPECT_EQ(f.rows[0].direction, 0);
-  EXPECT_EQ(f.rows[0].mode, HandleMode::Idle);
+  EXPECT_EQ(f.rows[0].mode, analysis::HandleMode::Idle);
   EXPECT_EQ(f.rows[1].neutral, false);
   EXPECT_EQ(f.rows[1].direction, 1);
-  EXPECT_EQ(f.rows[1].mode, HandleMode::Idle);
-  EXPECT_EQ(f.rows[2].mode, HandleMode::Traction);
+  EXPECT_EQ(f.rows[1].mode, analysis::HandleMode::Idle);
+  EXPECT_EQ(f.rows[2].mode, analysis::HandleMode::Traction);
   EXPECT_EQ(f.rows[3].direction, 0);
-  EXPECT_EQ(f.rows[3].mode, HandleMode::Brake);
+  EXPECT_EQ(f.rows[3].mode, analysis::HandleMode::Brake);
 }
 
 TEST(ParserHandle, LevelWithPercentOrGrade) {

@@ -69,7 +69,7 @@ inline void expect_one_warning(const ParsedFile& f, std::int64_t line, std::int6
   EXPECT_NE(f.warnings[0].message.find(part), std::string::npos) << f.warnings[0].message;
 }
 
-inline void expect_same_header(const TripHeader& a, const TripHeader& b) {
+inline void expect_same_header(const analysis::TripHeader& a, const analysis::TripHeader& b) {
   EXPECT_EQ(a.train_number, b.train_number);
   EXPECT_EQ(a.driver_id, b.driver_id);
   EXPECT_EQ(a.driver_name, b.driver_name);
@@ -101,7 +101,7 @@ inline void expect_same_header(const TripHeader& a, const TripHeader& b) {
   }
 }
 
-inline void expect_same_row(const RecordRow& a, const RecordRow& b, bool lines = true) {
+inline void expect_same_row(const analysis::RecordRow& a, const analysis::RecordRow& b, bool lines = true) {
   if (lines) {
     EXPECT_EQ(a.line, b.line);
   }

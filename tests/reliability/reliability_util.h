@@ -18,7 +18,7 @@
 #include "service/store/sha256.h"
 #include "service/store/store.h"
 #include "service/store/trip_identity.h"
-#include "tests/ingest/store_proc_util.h"
+#include "tests/store/store_proc_util.h"
 
 namespace ltd::reltest {
 

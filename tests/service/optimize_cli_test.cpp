@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-#include "tests/ingest/store_proc_util.h"
+#include "tests/store/store_proc_util.h"
 
 namespace ltd {
 namespace {

@@ -43,7 +43,7 @@ TEST(ScoreLoader, ReplayedTripEqualsTheParsedFile) {
   EXPECT_EQ(t.header.facts, parsed.header.facts);
   ASSERT_EQ(t.rows.size(), parsed.rows.size());
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
-    const ingest::RecordRow &a = t.rows[i], &b = parsed.rows[i];
+    const analysis::RecordRow &a = t.rows[i], &b = parsed.rows[i];
     SCOPED_TRACE(i);
     EXPECT_EQ(a.line, b.line);
     EXPECT_EQ(a.seq, b.seq);

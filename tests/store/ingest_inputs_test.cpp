@@ -10,7 +10,7 @@
 #include "service/ingest/ingest_files.h"
 #include "service/store/store.h"
 #include "store_test_util.h"
-#include "tests/ingest/store_proc_util.h"
+#include "tests/store/store_proc_util.h"
 
 namespace ltd {
 namespace {

@@ -11,7 +11,7 @@
 #include "service/ingest/input_walk.h"
 #include "service/store/store.h"
 #include "store_test_util.h"
-#include "tests/ingest/store_proc_util.h"
+#include "tests/store/store_proc_util.h"
 
 namespace ltd {
 namespace {

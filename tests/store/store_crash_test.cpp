@@ -8,7 +8,7 @@
 
 #include "ingest/ingest_synth.h"
 #include "service/store/store.h"
-#include "tests/ingest/store_proc_util.h"
+#include "tests/store/store_proc_util.h"
 
 namespace ltd {
 namespace {

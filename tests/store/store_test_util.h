@@ -116,7 +116,7 @@ inline ingest::ParsedFile sample_parsed(int rows = 5) {
   f.header.pipe_standard_kpa = 600;
   f.header.facts = {{"车次", "3501"}, {"司机号", "1234"}, {"厂家\"标志\"", "x\ty"}};
   for (int i = 0; i < rows; ++i) {
-    ingest::RecordRow r;
+    analysis::RecordRow r;
     r.line = 10 + i;
     r.seq = i + 1;
     r.time_ms = 1683331200000LL + i * 1000;
@@ -130,7 +130,7 @@ inline ingest::ParsedFile sample_parsed(int rows = 5) {
     r.handle_state = "非前牵";
     r.neutral = false;
     r.direction = 1;
-    r.mode = ingest::HandleMode::Traction;
+    r.mode = analysis::HandleMode::Traction;
     r.handle_level = 30;
     if (i == 2) r.extra = {{"备注", "a\"b\\c\n"}};
     f.rows.push_back(r);

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/ingest/store_test_util.h"
+#include "tests/store/store_test_util.h"
 
 namespace ltd::testutil {
 

@@ -16,7 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "store_test_util.h"
-#include "tests/ingest/store_proc_util.h"
+#include "tests/store/store_proc_util.h"
 
 namespace ltd {
 namespace {
