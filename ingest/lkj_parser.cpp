@@ -14,7 +14,7 @@
 #include "ingest/csv.h"
 #include "ingest/encoding.h"
 #include "ingest/events.h"
-#include "ingest/huge_pages.h"
+#include "util/huge_pages.h"
 #include "ingest/lkj_fields.h"
 #include "ingest/lkj_parser.h"
 #include "ingest/loco_types.h"
@@ -922,7 +922,7 @@ class CollectSink final : public RowSink {
     // Rows are large (sizeof(analysis::RecordRow) ~ 520 B): a 1 M-row export touches ~0.5 GB of
     // fresh memory, and 4 KiB page faults then cost more than parsing.
     if (rows_.capacity() * sizeof(analysis::RecordRow) >= (std::size_t{8} << 20)) {
-      advise_huge_pages(rows_.data(), rows_.capacity() * sizeof(analysis::RecordRow));
+      util::advise_huge_pages(rows_.data(), rows_.capacity() * sizeof(analysis::RecordRow));
     }
   }
   void begin(const ParsedFile&) override {}

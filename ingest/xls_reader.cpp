@@ -18,7 +18,7 @@
 #include <cstring>
 #include <string>
 
-#include "ingest/huge_pages.h"
+#include "util/huge_pages.h"
 #include "ingest/lkj_parser.h"
 
 // Present only in sanitizer builds (weak: null otherwise); see sheet_child.
@@ -160,7 +160,7 @@ std::string read_sheet(const std::string& path, const std::string& file) {
   if (rc != FREEXL_OK) throw ParseError(file, 0, 0, "", freexl_reason(rc));
   std::string out;
   out.reserve(static_cast<std::size_t>(rows) * cols * 6);
-  advise_huge_pages(out.data(), out.capacity());  // ~7 MB for a 65,000-row sheet
+  util::advise_huge_pages(out.data(), out.capacity());  // ~7 MB for a 65,000-row sheet
   for (unsigned int r = 0; r < rows; ++r) {
     for (unsigned short c = 0; c < cols; ++c) {
       if (c) out.push_back('\t');
@@ -290,7 +290,7 @@ std::string xls_to_table(std::string_view bytes, const std::string& file) {
     throw ParseError(file, 0, 0, "", "corrupt .xls: the sheet reader failed on it");
   }
   std::string msg(static_cast<std::size_t>(st.st_size), '\0');
-  advise_huge_pages(msg.data(), msg.size());
+  util::advise_huge_pages(msg.data(), msg.size());
   for (std::size_t off = 0; off < msg.size();) {
     const ssize_t n = ::pread(out.fd(), msg.data() + off, msg.size() - off,
                               static_cast<off_t>(off));

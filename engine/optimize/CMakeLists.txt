@@ -4,5 +4,5 @@
 file(GLOB LTD_OPTIMIZE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(ltd_optimize STATIC ${LTD_OPTIMIZE_SOURCES})
 target_include_directories(ltd_optimize PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(ltd_optimize PUBLIC ltd_engine ltd_analysis Threads::Threads)
+target_link_libraries(ltd_optimize PUBLIC ltd_engine ltd_analysis ltd_util Threads::Threads)
 

@@ -1,15 +1,14 @@
 #include "engine/optimize/ga.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <exception>
 #include <limits>
-#include <mutex>
 #include <numeric>
 #include <stdexcept>
-#include <thread>
+
+#include "util/parallel_for.h"
 
 namespace ltd::optimize {
 
@@ -74,38 +73,17 @@ void evaluate_parallel(const Objective& objective, const std::vector<Chromosome>
   out.assign(todo.size(), 0.0);
   if (todo.empty()) return;
   const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(threads), todo.size());
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t0 = Clock::now();
   std::vector<Clock::time_point> done(workers, t0);
-  auto work = [&](std::size_t w) {
-    struct Finish {
-      Clock::time_point& t;
-      ~Finish() { t = Clock::now(); }
-    } finish{done[w]};
-    for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= todo.size()) return;
-      try {
-        out[i] = objective(todo[i]);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next.store(todo.size());
-        return;
-      }
-    }
-  };
-  if (workers <= 1) {
-    work(0);
-  } else {
-    std::vector<std::thread> pool;
-    pool.reserve(workers - 1);
-    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work, w);
-    work(0);
-    for (std::thread& t : pool) t.join();
+  // The first objective that throws stops the evaluation; rethrown after the times.
+  std::exception_ptr error;
+  try {
+    util::parallel_for(
+        todo.size(), workers, [&](std::size_t i, std::size_t) { out[i] = objective(todo[i]); },
+        [&](std::size_t w) { done[w] = Clock::now(); });
+  } catch (...) {
+    error = std::current_exception();
   }
   const Clock::time_point t1 = Clock::now();
   *wall_s += std::chrono::duration<double>(t1 - t0).count();

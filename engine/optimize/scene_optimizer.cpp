@@ -7,14 +7,11 @@
 
 #include "engine/catalogue.h"
 #include "engine/consist.h"
+#include "util/elapsed.h"
 
 namespace ltd::optimize {
 
-namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
+using util::seconds_since;
 
 engine::TrainSetup train_setup(const std::string& formation, double locotrol_delay_s) {
   engine::TrainSetup setup;

@@ -9,7 +9,7 @@
 #include <memory>
 
 #include "ingest/encoding.h"
-#include "ingest/huge_pages.h"
+#include "util/huge_pages.h"
 #include "service/ingest/ingest_sql.h"
 #include "service/ingest/store_sink.h"
 #include "service/store/sha256.h"
@@ -269,7 +269,7 @@ IngestResult ingest_file(store::Store& store, const std::filesystem::path& path,
   std::unique_ptr<char[]> buf;
   auto allocate = [&](std::size_t n) {
     std::unique_ptr<char[]> b(new char[n]);
-    advise_huge_pages(b.get(), n);
+    util::advise_huge_pages(b.get(), n);
     return b;
   };
   buf = allocate(cap);

@@ -12,6 +12,7 @@
 #include "embedded.h"
 #include "service/store/lines.h"
 #include "service/store/sha256.h"
+#include "util/elapsed.h"
 
 namespace ltd::store {
 namespace {
@@ -41,10 +42,8 @@ nlohmann::json worst_json(const analysis::ForceProfile& p) {
 }
 
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using util::Clock;
+using util::seconds_since;
 
 // NaN and infinities are stored as NULL.
 void bind_real(Statement& st, int i, double v) {

@@ -17,14 +17,14 @@
 
 #include "service/store/analysis_store.h"
 #include "service/store/sha256.h"
+#include "util/elapsed.h"
+#include "util/parallel_for.h"
 
 namespace ltd::store {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using util::Clock;
+using util::seconds_since;
 
 // A flock() on a lock file next to the store: released by the kernel when the
 // process dies, so a killed batch never blocks the next one. `busy` is the
@@ -288,41 +288,41 @@ BatchSummary run_batch(Store& store, const BatchOptions& o) {
   s.run_id = run_id;
   s.trips_total = already + static_cast<std::int64_t>(todo.size());
 
-  // Workers: load + analyse; the writer (this thread) commits.
+  // Workers: load + analyse; the writer (this thread) commits. The workers run
+  // on their own threads (util::parallel_for on `pool`) while this one writes.
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(todo.size())));
   OutcomeQueue queue(static_cast<std::size_t>(2 * jobs + 2));
-  queue.set_producers(jobs);
-  std::atomic<std::size_t> next{0};
+  queue.set_producers(todo.empty() ? 0 : jobs);  // parallel_for starts no worker for none
   std::atomic<bool> stop{false};
-  std::mutex err_m;
-  std::exception_ptr worker_error;
-  std::vector<std::thread> workers;
+  std::exception_ptr worker_error;  // the first worker failure; read after pool.join()
   const std::string path = store.path();
-  for (int w = 0; w < jobs; ++w) {
-    workers.emplace_back([&] {
-      try {
-        Connection conn(path, /*read_only=*/true);
-        while (!stop) {
-          const std::size_t i = next++;
-          if (i >= todo.size()) break;
-          TripOutcome out = analyze_stored_trip(conn, todo[i], o.context, o.analysis);
-          if (o.trip_delay_ms > 0)
-            std::this_thread::sleep_for(std::chrono::milliseconds(o.trip_delay_ms));
-          queue.push(std::move(out));
-        }
-      } catch (...) {
-        std::lock_guard lk(err_m);
-        if (!worker_error) worker_error = std::current_exception();
-        stop = true;
-      }
-      queue.producer_done();
-    });
-  }
+  // One read-only connection per worker: opened at its first trip, closed on its
+  // thread when it stops.
+  std::vector<std::optional<Connection>> conns(static_cast<std::size_t>(jobs));
+  std::thread pool([&] {
+    try {
+      util::parallel_for(
+          todo.size(), static_cast<std::size_t>(jobs),
+          [&](std::size_t i, std::size_t w) {
+            if (stop) return;
+            if (!conns[w]) conns[w].emplace(path, /*read_only=*/true);
+            TripOutcome out = analyze_stored_trip(*conns[w], todo[i], o.context, o.analysis);
+            if (o.trip_delay_ms > 0)
+              std::this_thread::sleep_for(std::chrono::milliseconds(o.trip_delay_ms));
+            queue.push(std::move(out));
+          },
+          [&](std::size_t w) {
+            conns[w].reset();
+            queue.producer_done();
+          });
+    } catch (...) {
+      worker_error = std::current_exception();
+    }
+  });
   auto join_all = [&] {
     stop = true;
     queue.close();
-    for (auto& t : workers)
-      if (t.joinable()) t.join();
+    if (pool.joinable()) pool.join();
   };
   try {
     TripOutcome out;

@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace ltd::ingest {
+namespace ltd::util {
 
 inline void advise_huge_pages(const void* p, std::size_t bytes) {
 #ifdef MADV_HUGEPAGE
@@ -23,4 +23,4 @@ inline void advise_huge_pages(const void* p, std::size_t bytes) {
 #endif
 }
 
-}  // namespace ltd::ingest
+}  // namespace ltd::util
