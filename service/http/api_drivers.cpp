@@ -6,11 +6,11 @@
 #include <mutex>
 #include <optional>
 #include <set>
-#include <sstream>
 
 #include "service/http/api_util.h"
 #include "service/http/context.h"
 #include "engine/analysis/checks.h"
+#include "engine/analysis/feedback_advice.h"
 #include "service/store/checks_store.h"
 #include "service/store/recommendations.h"
 
@@ -186,16 +186,6 @@ class SceneBestCache {
   std::map<std::string, SceneBest> entries_;
 };
 
-std::string fmt(double v, int decimals = 0) {
-  std::ostringstream ss;
-  ss.setf(std::ios::fixed);
-  ss.precision(decimals);
-  // Rounded as the JSON numbers are (num), so a sentence quotes what the key
-  // points show.
-  ss << std::round(v * 100.0) / 100.0;
-  return ss.str();
-}
-
 // Recommended key points (median over the optimised cycles, as the driver's
 // are medians over his cycles): v_B, v_C, reduction, N_BC1 (= N_BC), N_C1C2
 // (= N_C'C''). The optimiser has no N_C''D or release-to-next variable.
@@ -234,47 +224,6 @@ json recommendation_json(const store::RecommendationRun& run) {
           {"feasible", run.feasible},  {"cycles", cycles}};
 }
 
-// "On S, the optimised manipulation for 21000t trains: brake at 67 km/h instead
-// of 70 km/h, release at 40 km/h instead of 31 km/h; hold electric braking
-// near 40 % during the application and near 55 % around the release instead
-// of 90 %." A value is quoted "instead of" the driver's median when it differs
-// by at least 2 km/h, 10 kPa or 5 % of EB level.
-std::string recommendation_advice(const std::string& scene_id, const std::string& train_class,
-                                  const std::map<std::string, double>& rec,
-                                  std::map<std::string, double>& my) {
-  bool differs = false;
-  auto instead = [&](const char* name, double scale, double threshold, const char* unit) {
-    const double d = my[name];
-    if (!std::isfinite(d)) return std::string();
-    if (std::abs(rec.at(name) - d) < threshold) return std::string();
-    differs = true;
-    return " instead of " + fmt(scale * d) + unit;
-  };
-  std::vector<std::string> speed, eb;
-  if (rec.count("v_B"))
-    speed.push_back("brake at " + fmt(rec.at("v_B")) + " km/h" + instead("v_B", 1, 2, " km/h"));
-  if (rec.count("v_C"))
-    speed.push_back("release at " + fmt(rec.at("v_C")) + " km/h" + instead("v_C", 1, 2, " km/h"));
-  if (rec.count("reduction"))
-    speed.push_back("reduce the pipe by " + fmt(rec.at("reduction")) + " kPa" +
-                    instead("reduction", 1, 10, " kPa"));
-  if (rec.count("N_BC1"))
-    eb.push_back("near " + fmt(100 * rec.at("N_BC1")) + " % during the application" +
-                 instead("N_BC1", 100, 0.05, " %"));
-  if (rec.count("N_C1C2"))
-    eb.push_back("near " + fmt(100 * rec.at("N_C1C2")) + " % around the release" +
-                 instead("N_C1C2", 100, 0.05, " %"));
-  std::string s;
-  for (std::size_t i = 0; i < speed.size(); ++i) s += (i ? ", " : "") + speed[i];
-  if (!eb.empty()) {
-    s += (s.empty() ? "" : "; ") + std::string("hold electric braking ") + eb[0];
-    if (eb.size() > 1) s += " and " + eb[1];
-  }
-  return "On " + scene_id + (differs ? ", the optimised manipulation for "
-                                     : ", you drive close to the optimised manipulation for ") +
-         train_class + " trains: " + s + ".";
-}
-
 // An item's name and its rule in plain words in `lang` ("zh" | "en"); an id
 // the catalogue does not know is its own name.
 std::string item_name(const std::string& id, const std::string& lang) {
@@ -284,20 +233,6 @@ std::string item_name(const std::string& id, const std::string& lang) {
 std::string item_rule(const std::string& id, const std::string& lang) {
   const analysis::CheckItem* i = analysis::find_check(id);
   return !i ? std::string() : lang == "zh" ? i->rule_zh : i->rule_en;
-}
-
-std::string trip_list(const json& trips, const std::string& lang) {
-  std::string s;
-  std::size_t n = 0;
-  for (const json& t : trips) {
-    if (n == 5) {
-      s += lang == "zh" ? "等" : ", …";
-      break;
-    }
-    if (n++) s += lang == "zh" ? "、" : ", ";
-    s += std::to_string(t.get<std::int64_t>());
-  }
-  return s;
 }
 
 // The driver's most frequent fired judged items (check projections, all his
@@ -318,16 +253,11 @@ json fired_items(store::Connection& db, const std::string& driver_id, const std:
                    {"hits", hits},
                    {"fired_trips", i["fired_trips"]},
                    {"trips", trips}});
-    if (out.size() <= 3) {
-      const std::string rule = item_rule(id, lang);
-      if (lang == "zh")
-        advice.push_back("常见项点：" + item_name(id, lang) + "（" + std::to_string(hits) +
-                         "次，趟次 " + trip_list(trips, lang) + "）。" + rule + "。");
-      else
-        advice.push_back("Frequent item: " + item_name(id, lang) + " (" + std::to_string(hits) +
-                         (hits == 1 ? " time" : " times") + ", trips " + trip_list(trips, lang) +
-                         "). " + rule + ".");
-    }
+    if (out.size() <= 3)
+      advice.push_back(analysis::fired_item_advice(
+          {item_name(id, lang), item_rule(id, lang), hits, trips.get<std::vector<std::int64_t>>(),
+           std::nullopt},
+          lang));
     if (out.size() >= 10) break;
   }
   return out;
@@ -490,43 +420,8 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
                       {"key_points", kps},
                       {"indicators", ind},
                       {"recommendation", rec_run ? recommendation_json(*rec_run) : json(nullptr)}});
-    if (!rec.empty()) advice.push_back(recommendation_advice(scene_id, train_class, rec, my));
-
-    // Advice from the numbers (docs/api.md "Feedback advice").
-    const std::size_t advice_before = advice.size();
-    auto has = [&](const char* n) { return std::isfinite(my[n]) && best_kp.count(n); };
-    if (has("v_C") && best_kp["v_C"] - my["v_C"] >= 3.0)
-      advice.push_back("On " + scene_id + ", release at about " + fmt(best_kp["v_C"]) +
-                       " km/h instead of " + fmt(my["v_C"]) +
-                       " km/h: a higher release speed leaves time to recharge and keeps "
-                       "the train stretched.");
-    if (std::isfinite(my["v_C"]) && my["v_C"] < 30.0)
-      advice.push_back("On " + scene_id + ", your median release speed " + fmt(my["v_C"]) +
-                       " km/h is below the 30 km/h heavy-haul minimum.");
-    if (has("N_C1C2") && my["N_C1C2"] - best_kp["N_C1C2"] >= 0.1)
-      advice.push_back("On " + scene_id + ", hold electric braking near " +
-                       fmt(100 * best_kp["N_C1C2"]) + " % around the release instead of " +
-                       fmt(100 * my["N_C1C2"]) + " %.");
-    if (std::isfinite(my["reduction"]) && my["reduction"] > 70.0)
-      advice.push_back("On " + scene_id + ", your median initial reduction is " +
-                       fmt(my["reduction"]) + " kPa; 50 kPa is the preferred reduction.");
-    if (has("release_to_next") && best_kp["release_to_next"] - my["release_to_next"] >= 20.0)
-      advice.push_back("On " + scene_id + ", wait longer between release and the next "
-                       "application (best trips: " + fmt(best_kp["release_to_next"]) +
-                       " s, yours: " + fmt(my["release_to_next"]) +
-                       " s) so the auxiliary reservoirs are recharged.");
-    // Nothing to correct: say so, with the numbers it rests on.
-    if (advice.size() == advice_before && std::isfinite(my["v_C"])) {
-      std::string a = "On " + scene_id +
-                      ", your key points are on a par with the best trips of the cohort: "
-                      "median release speed " + fmt(my["v_C"]) + " km/h";
-      if (best_kp.count("v_C")) a += " (best trip " + fmt(best_kp["v_C"]) + " km/h)";
-      if (std::isfinite(my["N_C1C2"])) {
-        a += ", electric braking around the release " + fmt(100 * my["N_C1C2"]) + " %";
-        if (best_kp.count("N_C1C2")) a += " (best trip " + fmt(100 * best_kp["N_C1C2"]) + " %)";
-      }
-      advice.push_back(a + ". Keep it.");
-    }
+    for (std::string& a : analysis::scene_advice({scene_id, train_class, my, best_kp, rec}))
+      advice.push_back(std::move(a));
   }
   out["scenes"] = scenes;
 
@@ -584,17 +479,13 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
   out["top_violations"] = tops;
   if (!tops.empty()) {
     const json& t = tops.front();
-    const std::string n = std::to_string(t["count"].get<std::int64_t>());
-    if (lang == "zh")
-      advice.push_back("扣分最多的项点：" + t["item"].get<std::string>() + "（" + n + "次，趟次 " +
-                       trip_list(t["trips"], lang) + "）。" + t["rule"].get<std::string>() + "。");
-    else
-      advice.push_back("Most costly rule break: " + t["item"].get<std::string>() + " (" + n +
-                       " times, trips " + trip_list(t["trips"], lang) + ")" +
-                       (t["example"].is_object()
-                            ? ", e.g. " + t["example"]["message"].get<std::string>()
-                            : std::string()) +
-                       ". " + t["rule"].get<std::string>() + ".");
+    advice.push_back(analysis::top_violation_advice(
+        {t["item"].get<std::string>(), t["rule"].get<std::string>(), t["count"].get<std::int64_t>(),
+         t["trips"].get<std::vector<std::int64_t>>(),
+         t["example"].is_object()
+             ? std::optional<std::string>(t["example"]["message"].get<std::string>())
+             : std::nullopt},
+        lang));
   }
   out["fired_items"] = fired_items(db, driver_id, lang, advice);
   out["lang"] = lang;
