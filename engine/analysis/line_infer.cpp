@@ -91,7 +91,7 @@ struct Pwl {
 struct Window {
   std::size_t trip = 0;
   double t0 = 0, t1 = 0;
-  double y = 0, r = 0, b = 0, var = 1;
+  double y = 0, r = 0, b = 0, d = 0, var = 1;
   std::vector<std::pair<int, double>> cells;  // cell index, mass fraction (sum 1)
 };
 
@@ -110,6 +110,7 @@ struct Prepared {
   std::vector<double> f_nom, f_air, f_res, f_drive;  // N, at t_first + k·step
   std::vector<unsigned char> usable;
   std::vector<std::pair<double, double>> knots;  // (t, v m/s) speed knots
+  std::vector<unsigned char> quiet;              // per knot: no control change just before
   ControlTimeline tl;
   std::vector<double> sample_km_m;  // corrected km post per sample
   double min_km = 0, max_km = 0;    // head range while usable
@@ -200,6 +201,19 @@ Prepared prepare(const InferTrip& in, const LineInferOptions& o) {
   base.brake.pipe_kpa = tl0.standard_kpa;
   const ControlTimeline tl =
       with_inferred_brake_commands(tl0, base.brake.pipe_service_tau_s, 10.0);
+  {
+    const double settle_s =
+        o.settle_speed_m_per_s > 0 ? consist.total_length_m() / o.settle_speed_m_per_s : 0.0;
+    std::vector<double> changes;
+    for (const ControlEvent& e : tl.events) changes.push_back(e.t_s);
+    std::sort(changes.begin(), changes.end());
+    p.quiet.resize(p.knots.size());
+    for (std::size_t k = 0; k < p.knots.size(); ++k) {
+      const double t = p.knots[k].first;
+      const auto it = std::upper_bound(changes.begin(), changes.end(), t + 1e-9);
+      p.quiet[k] = it == changes.begin() || t - *std::prev(it) >= settle_s;
+    }
+  }
 
   const std::size_t n = consist.vehicles.size();
   int groups = std::max(consist.loco_groups, 1);
@@ -349,28 +363,38 @@ std::vector<Window> windows_of(const Prepared& p, std::size_t trip, const LineIn
       if (!p.usable[k]) return false;
     return true;
   };
+  // Windows start and end at quiet knots (Prepared::quiet) and span the
+  // others.
+  const auto& kn = p.knots;
   std::size_t k0 = 0;
-  while (k0 + 1 < p.knots.size()) {
+  while (k0 + 1 < kn.size()) {
+    if (!p.quiet[k0]) {
+      ++k0;
+      continue;
+    }
     std::size_t k1 = k0 + 1;
     bool ok = true;
-    while (k1 < p.knots.size()) {
-      if (!usable_between(p.knots[k1 - 1].first, p.knots[k1].first)) {
+    while (k1 < kn.size()) {
+      if (!usable_between(kn[k1 - 1].first, kn[k1].first)) {
         ok = false;
         break;
       }
-      if (p.knots[k1].first - p.knots[k0].first >= o.min_window_s) break;
+      if (kn[k1].first - kn[k0].first >= o.min_window_s && p.quiet[k1]) break;
       ++k1;
     }
     if (!ok) {
       k0 = k1;
       continue;
     }
-    if (k1 >= p.knots.size()) break;
-    // Sparse knots (steady running): a window ends at the last knot before
-    // max_window_s when that still leaves half the minimum length.
-    if (p.knots[k1].first - p.knots[k0].first > o.max_window_s && k1 > k0 + 1 &&
-        p.knots[k1 - 1].first - p.knots[k0].first >= 0.5 * o.min_window_s)
-      --k1;
+    if (k1 >= kn.size()) break;
+    // Sparse knots (steady running): a window ends at the last quiet knot
+    // before max_window_s when that still leaves half the minimum length.
+    if (kn[k1].first - kn[k0].first > o.max_window_s)
+      for (std::size_t j = k1 - 1; j > k0; --j)
+        if (p.quiet[j] && kn[j].first - kn[k0].first >= 0.5 * o.min_window_s) {
+          k1 = j;
+          break;
+        }
     const double ta = p.knots[k0].first, tb = p.knots[k1].first;
     if (tb - ta > kMaxKnotGapS) {  // a knot gap this long hides too much
       k0 = k1;
@@ -400,9 +424,9 @@ std::vector<Window> windows_of(const Prepared& p, std::size_t trip, const LineIn
     w.y = kPermillePerAccel * (nom / p.mass_kg - accel);
     w.r = kPermillePerAccel * rr / p.mass_kg;
     w.b = kPermillePerAccel * air / p.mass_kg;
-    const double d = kPermillePerAccel * drive / p.mass_kg;
+    w.d = kPermillePerAccel * drive / p.mass_kg;
     w.var = o.window_sd_permille * o.window_sd_permille * (o.min_window_s / (tb - ta)) +
-            std::pow(o.air_brake_rel_sd * w.b, 2) + std::pow(o.traction_rel_sd * d, 2);
+            std::pow(o.air_brake_rel_sd * w.b, 2) + std::pow(o.traction_rel_sd * w.d, 2);
     out.push_back(std::move(w));
     k0 = k1;
   }
@@ -901,6 +925,18 @@ InferredLine infer_line(std::span<const InferTrip> trips_in, const LineInferOpti
   }
   out.drivers = static_cast<int>(drivers.size());
   out.windows = static_cast<int>(pb.windows.size());
+  if (o.keep_windows) {
+    std::vector<std::size_t> of_slot(static_cast<std::size_t>(pb.ntrips));
+    for (std::size_t k = 0; k < trips.size(); ++k)
+      if (slot[k] >= 0) of_slot[static_cast<std::size_t>(slot[k])] = k;
+    for (const Window& w : pb.windows) {
+      const Prepared& p = trips[of_slot[w.trip]];
+      InferredWindow lw{p.id, w.t0, w.t1, p.km_m.at(w.t0), p.km_m.at(w.t1),
+                        w.y, w.r, w.b, w.d, std::sqrt(w.var), {}};
+      for (auto [c, m] : w.cells) lw.cells.emplace_back(pb.grid0_m + (c + 0.5) * pb.cell_m, m);
+      out.window_log.push_back(std::move(lw));
+    }
+  }
   out.limits = infer_limits(trips, trips_in, ext_lo, ext_hi);
   out.points = infer_points(trips, trips_in, ext_lo, ext_hi);
   return out;

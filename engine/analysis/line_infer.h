@@ -11,12 +11,13 @@
 // braking from the handle level and the locomotive envelopes (rate limit,
 // LOCOTROL delay), the air brake from engine::EmpiricalAirBrake driven by the
 // recorded reductions, Davis running resistance. Each window between speed
-// rows gives one linear equation: the mass-weighted mean grade under the
-// train = what the known forces leave over. All trips together (per-trip
-// running-resistance and brake-efficiency scales as nuisance parameters)
-// are a regularised least-squares deconvolution on a fine grid; a
-// change-point segmentation of it chosen by BIC becomes the sections, which
-// are refitted with their standard errors.
+// rows (its ends settled after a control change: the head speed is the
+// train's mean speed only then) gives one linear equation: the mass-weighted
+// mean grade under the train (every vehicle at its centre behind the head
+// km post) = what the known forces leave over. All trips together (per-trip
+// running-resistance and brake-efficiency scales as nuisance parameters) are
+// a total-variation regularised least-squares deconvolution on a fine grid,
+// cut into sections with their standard errors.
 #include <nlohmann/json_fwd.hpp>
 
 #include <optional>
@@ -52,6 +53,13 @@ struct LineInferOptions {
   double min_window_s = 60.0;     // windows between speed rows at least this long ...
   double max_window_s = 240.0;    // ... and at most this long
   double min_speed_kmh = 10.0;    // slower rows are not used (start-up, stopping)
+  // Window ends (speed knots) at least L / settle_speed_m_per_s after a
+  // change of the controls (handle level, brake command), L the train's
+  // length: after one, the in-train motion makes the head speed the record
+  // shows differ from the train's mean speed for a while that grows with the
+  // train (docs/line-infer.md "In-train motion"). A window spans such knots.
+  // A value <= 0 disables it.
+  double settle_speed_m_per_s = 100.0;
   double locotrol_delay_s = 2.5;  // slave radio delay when the train has none
   // Noise model of one window (equivalent grade, ‰): speed quantisation and
   // in-train motion over min_window_s, plus a share of the modelled forces
@@ -69,6 +77,8 @@ struct LineInferOptions {
   int min_windows_per_trip = 8;
   // Optional km-post bounds of the output (metres): the fit uses everything.
   std::optional<double> from_km_post_m, to_km_post_m;
+  // Keep every window's equation in InferredLine::window_log (diagnostics).
+  bool keep_windows = false;
 };
 
 // Not enough usable data: what() says how many trips or kilometres are missing.
@@ -99,6 +109,15 @@ struct TripCalibration {
   double rms_residual_permille = 0.0;
 };
 
+// One window's equation (LineInferOptions::keep_windows):
+// y = dir·Σ share·G(km) + (ρ−1)·r + (β−1)·b, all in ‰ of grade.
+struct InferredWindow {
+  std::string trip_id;
+  double t0_s = 0, t1_s = 0, head_km0_m = 0, head_km1_m = 0;
+  double y = 0, r = 0, b = 0, drive = 0, sd = 0;
+  std::vector<std::pair<double, double>> cells;  // cell centre km post (m), mass share
+};
+
 struct InferredLine {
   int direction = 1;  // +1: km posts increase in the direction of travel
   double start_km_post_m = 0.0, end_km_post_m = 0.0;
@@ -111,7 +130,8 @@ struct InferredLine {
   int trips_used = 0, drivers = 0, windows = 0;
   double sigma_permille = 0.0;    // residual scale of one window
   double uncovered_m = 0.0;       // inside the extent, covered by < min_trips_per_cell trips
-  double regularisation = 0.0;    // the TV weight BIC chose
+  double regularisation = 0.0;    // the TV weight of the fit
+  std::vector<InferredWindow> window_log;  // when LineInferOptions::keep_windows
 };
 
 InferredLine infer_line(std::span<const InferTrip> trips, const LineInferOptions& options = {});
