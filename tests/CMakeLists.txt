@@ -55,6 +55,14 @@ add_test(NAME browser_real_trip
                  ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/browser-real-out)
 set_tests_properties(browser_real_trip PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 
+# A trip whose forces rest on an inferred line profile (tests/browser/inferred_line.sh:
+# 4 generated trips on infer-c, `score --infer-lines`): the facts note and the
+# inferred grade chart with its 95 % band. Skipped when the browser is absent.
+add_test(NAME browser_inferred_line
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/inferred_line.sh $<TARGET_FILE:ltdscore>
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/browser-inferred-out)
+set_tests_properties(browser_inferred_line PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
 # Repository checks (python3 standard library only): the include rule of the
 # README's layout section, every "ltd-model §N" citation resolving into
 # docs/ltd-model.md, and the tests of both checks.

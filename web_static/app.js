@@ -599,6 +599,12 @@ async function pageTrip(id, mount) {
   const S = series.status === 'fulfilled' ? series.value : null;
   const F = forces.status === 'fulfilled' ? forces.value : null;
 
+  // An inferred line profile: its grades with the 95 % band (/lines/{name}).
+  const LP = an.line_profile && an.line_profile.inferred ? an.line_profile : null;
+  let lineDetail = null;
+  if (LP) {
+    try { lineDetail = await api(`/lines/${enc(LP.name)}`); } catch (e) { showError(e); }
+  }
   const FZ = an.forces || null;  // {available, reason}; null for an older analysis
   const noForces = FZ && FZ.available === false;
   const noForcesNote = (key) => h('p', { class: 'no-forces' }, t(key, { reason: FZ.reason || t('none') }));
@@ -640,6 +646,11 @@ async function pageTrip(id, mount) {
       noForces ? noForcesNote('envelope_unavailable') : chartEls.envelope]
     : h('p', null, t('series_none')));
   if (noForces) delete chartEls.envelope;  // no chart: the note stands where it would be
+
+  const gradeEl = lineDetail ? chartBox(t('chart_inferred_grade')) : null;
+  const gradeSection = lineDetail ? section(t('inferred_line_title', { name: lineDetail.name, version: lineDetail.version }),
+    h('p', { class: 'hint inferred-line' }, t('inferred_line_sub', { trips: lineDetail.inference ? lineDetail.inference.trips : t('none') })),
+    gradeEl) : null;
 
   const forceScenes = (F && F.scenes) || [];
   const forceEls = forceScenes.map((fs) => chartBox(t('chart_forces', { scene: fs.scene_id })));
@@ -726,8 +737,9 @@ async function pageTrip(id, mount) {
 
   const ok = mount(
     h('h1', null, t('trip_title', { id: T.trip_id ?? id, train: T.train_number ?? t('none') })),
-    facts, checksSection, chartsSection, forcesSection, tripCyclesSection, testsSection, sceneSections, violSection);
+    facts, checksSection, chartsSection, gradeSection, forcesSection, tripCyclesSection, testsSection, sceneSections, violSection);
   if (!ok) return;
+  if (gradeEl) inferredGradeChart(gradeEl, lineDetail);
 
   if (hasSeries) tripCharts(S, scenes, chartEls, byTime);
   forceScenes.forEach((fs, i) => {
@@ -741,6 +753,27 @@ async function pageTrip(id, mount) {
       dataZoom: [{ type: 'inside' }],
       series: [{ name: t('s_force'), type: 'bar', data, barCategoryGap: '10%', large: data.length > 600 }],
     });
+  });
+}
+
+// An inferred line's grade sections (docs/line-infer.md) as steps over the km
+// post, with the 95 % band (grade ± 1.96 standard errors) the API gives.
+function inferredGradeChart(el, L) {
+  const steps = (key) => (L.grades || []).flatMap((g) => [[g.from_km, g[key]], [g.to_km, g[key]]]);
+  const low = steps('band_low');
+  const width = (L.grades || []).flatMap((g) => [[g.from_km, g.band_high - g.band_low], [g.to_km, g.band_high - g.band_low]]);
+  const band = { type: 'line', stack: 'band', showSymbol: false, lineStyle: { opacity: 0 }, emphasis: { disabled: true } };
+  makeChart(el, 'inferred_grade', {
+    tooltip: { trigger: 'axis', confine: true, valueFormatter: (v) => `${num(v, 2)} ‰` },
+    xAxis: { type: 'value', name: t('axis_km'), nameLocation: 'middle', nameGap: 28, scale: true, axisLabel: { formatter: (v) => num(v, 1), hideOverlap: true } },
+    yAxis: { type: 'value', name: t('unit_permille') },
+    dataZoom: [{ type: 'inside', filterMode: 'none' }],
+    series: [
+      { ...band, name: t('s_band_low'), data: low, tooltip: { show: false } },
+      { ...band, name: t('s_band'), data: width, areaStyle: { color: COLORS[0], opacity: 0.2 }, tooltip: { show: false } },
+      { name: t('s_grade'), type: 'line', data: steps('permille'), showSymbol: false, lineStyle: { width: 1.8 }, itemStyle: { color: COLORS[0] }, emphasis: { disabled: true } },
+    ],
+    legend: { data: [t('s_grade'), t('s_band')], top: 0 },
   });
 }
 

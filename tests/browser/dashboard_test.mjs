@@ -7,7 +7,9 @@
 //      first ones linked from the overview), LTD_TIMEOUT_MS (per wait, default 30000),
 //      LTD_ONLY_TRIP=1 (open only the trip page LTD_TRIP_ID, desktop and phone),
 //      LTD_EXPECT_NO_LINE=1 (the trip has no line profile: timeline charts, no
-//      envelope or force charts, "no line profile" shown where they would be).
+//      envelope or force charts, "no line profile" shown where they would be),
+//      LTD_EXPECT_INFERRED=1 (the trip's forces rest on an inferred line profile:
+//      the facts say so, and the inferred grade chart with its 95 % band).
 // Opens the overview, a driver page and a trip page (and the scene page linked
 // from the overview), waits for the charts, checks in the DOM that every chart
 // has series with data points and a non-empty canvas, takes a screenshot of
@@ -44,6 +46,7 @@ const EXE = process.env.LTD_CHROMIUM || '/usr/bin/chromium';
 const TIMEOUT = Number(process.env.LTD_TIMEOUT_MS || 30000);
 const ONLY_TRIP = process.env.LTD_ONLY_TRIP === '1';
 const NO_LINE = process.env.LTD_EXPECT_NO_LINE === '1';
+const INFERRED = process.env.LTD_EXPECT_INFERRED === '1';
 if (ONLY_TRIP && !process.env.LTD_TRIP_ID) {
   console.error('dashboard_test: LTD_ONLY_TRIP=1 needs LTD_TRIP_ID');
   process.exit(2);
@@ -332,7 +335,8 @@ try {
   console.log(`trip ${tripId}`);
   await openAndWait(page, `#/trip/${encodeURIComponent(tripId)}`, 'trip');
   const tr = await chartReport(page);
-  checkCharts('trip', tr, NO_LINE ? ['speed', 'pressures', 'eb'] : ['speed', 'pressures', 'eb', 'envelope', /^forces_/]);
+  checkCharts('trip', tr, NO_LINE ? ['speed', 'pressures', 'eb']
+    : ['speed', 'pressures', 'eb', 'envelope', /^forces_/, ...(INFERRED ? ['inferred_grade'] : [])]);
   const speed = tr.find((r) => r.name === 'speed');
   check(speed && speed.series.some((s) => s.markPoints > 0), `trip/speed: B/C/D markers (${speed && speed.series.map((s) => s.markPoints).join('/')})`);
   if (NO_LINE) {
@@ -344,6 +348,28 @@ try {
       `trip: "no line profile" shown in the facts, the envelope and the forces sections (${JSON.stringify(nl.notes)})`);
     check(!nl.charts.some((n) => n === 'envelope' || /^forces_/.test(n)), `trip: no force charts without a line profile (${nl.charts.join(', ')})`);
   }
+  if (INFERRED) {
+    // The facts name the inferred profile; its chart draws the API's sections
+    // as steps and the band as grade ± 1.96 SE.
+    const inf = await page.evaluate(async () => {
+      const note = [...document.querySelectorAll('dl.facts .inferred-line')].map((e) => e.textContent);
+      const c = window.__ltdCharts.inferred_grade;
+      const name = (note[0] || '').match(/inferred-route-[^\s,，]+/);
+      if (!c || !name) return { note, grades: [] };
+      const o = c.getOption();
+      const api = await (await fetch(`api/v1/lines/${encodeURIComponent(name[0])}`)).json();
+      return { note, name: name[0], grades: api.grades || [],
+        low: o.series[0].data, width: o.series[1].data, grade: o.series[2].data };
+    });
+    check(inf.note.length === 1 && !!inf.name, `trip: the facts say the forces rest on the inferred profile ${inf.name} (${JSON.stringify(inf.note)})`);
+    const n = inf.grades.length;
+    check(n > 0 && inf.grade && inf.grade.length === 2 * n, `trip/inferred_grade: ${n} sections drawn as ${inf.grade ? inf.grade.length : 0} step points`);
+    const bandOk = n > 0 && inf.grades.every((g, i) => g.permille_se > 0
+      && Math.abs(inf.width[2 * i][1] - 2 * 1.96 * g.permille_se) < 1e-6
+      && Math.abs(inf.low[2 * i][1] - (g.permille - 1.96 * g.permille_se)) < 1e-6
+      && inf.grade[2 * i][0] === g.from_km && inf.grade[2 * i + 1][0] === g.to_km);
+    check(bandOk, 'trip/inferred_grade: the band is grade ± 1.96 SE of every section, at its km posts');
+  }
   const tv = await page.evaluate(() => ({
     cycles: document.querySelectorAll('table.cycles tbody tr').length,
     facts: document.querySelectorAll('dl.facts dt').length,
@@ -353,7 +379,8 @@ try {
     rows: document.querySelectorAll('table.checks-trip tbody tr').length,
     links: document.querySelectorAll('table.checks-trip a.hit-link').length,
   }));
-  check(tck.rows > 0 && tck.links === tck.rows, `trip: check list lists ${tck.rows} hits with ${tck.links} chart links`);
+  // (a generated trip on a test line may fire no item: only the links are checked there)
+  check((INFERRED || tck.rows > 0) && tck.links === tck.rows, `trip: check list lists ${tck.rows} hits with ${tck.links} chart links`);
   if (tck.links > 0) {
     const before = await page.evaluate(() => JSON.stringify(window.__ltdCharts.speed.getOption().dataZoom.map((z) => [z.startValue, z.endValue])));
     await page.click('table.checks-trip a.hit-link');
