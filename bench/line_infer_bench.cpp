@@ -4,7 +4,11 @@
 // then analysis::infer_line timed over N trips (the fleet's trips repeated
 // when it has fewer; repeats are trips like any other to the estimator).
 //
-//   ./build/bench/line_infer_bench --fleet DIR [--trips 50] [--runs 3]
+//   ./build/bench/line_infer_bench --fleet DIR [--trips 50] [--runs 3] [--threads 2]
+//
+// The size (50 trips of ~1,500 rows): a fleet on bench/lines/infer-long.json
+// (160 km, 2 x HXD1 + 210 C80, ~1,700 rows per trip):
+//   ltdscore generate --line bench/lines/infer-long.json --drivers 5 --trips 10 --out DIR
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -34,15 +38,17 @@ static double cpu_s() {
 
 int main(int argc, char** argv) {
   std::string fleet;
-  int trips = 50, runs = 3;
+  int trips = 50, runs = 3, threads = 2;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--fleet") fleet = argv[i + 1];
     else if (a == "--trips") trips = std::atoi(argv[i + 1]);
     else if (a == "--runs") runs = std::atoi(argv[i + 1]);
+    else if (a == "--threads") threads = std::atoi(argv[i + 1]);
   }
-  if (fleet.empty() || trips < 2 || runs < 1) {
-    std::fprintf(stderr, "usage: line_infer_bench --fleet DIR [--trips N>=2] [--runs R]\n");
+  if (fleet.empty() || trips < 2 || runs < 1 || threads < 1) {
+    std::fprintf(stderr,
+                 "usage: line_infer_bench --fleet DIR [--trips N>=2] [--runs R] [--threads T]\n");
     return 2;
   }
   std::vector<fs::path> files;
@@ -84,16 +90,18 @@ int main(int argc, char** argv) {
   for (int r = 0; r < runs; ++r) {
     const double c0 = cpu_s();
     const auto t0 = std::chrono::steady_clock::now();
-    const analysis::InferredLine l = analysis::infer_line(in);
+    analysis::LineInferOptions o;
+    o.threads = threads;
+    const analysis::InferredLine l = analysis::infer_line(in, o);
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cpu = cpu_s() - c0;
     std::string load;
     std::ifstream la("/proc/loadavg");
     std::getline(la, load);
-    std::printf("run %d: %.2f s wall, %.2f s CPU (one thread), %d trips used, %zu sections, "
+    std::printf("run %d: %.2f s wall, %.2f s CPU (%d threads), %d trips used, %zu sections, "
                 "%d windows; loadavg %s\n",
-                r + 1, wall, cpu, l.trips_used, l.sections.size(), l.windows, load.c_str());
+                r + 1, wall, cpu, threads, l.trips_used, l.sections.size(), l.windows, load.c_str());
   }
   return 0;
 }

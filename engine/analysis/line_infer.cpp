@@ -11,6 +11,10 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <set>
+#include <thread>
+#include <mutex>
+#include <atomic>
+#include <exception>
 
 #include "engine/air_brake.h"
 #include "engine/analysis/reconstruction.h"
@@ -548,10 +552,15 @@ Eigen::VectorXd tv_fit(const Problem& pb, double lambda, double* df = nullptr) {
     if (it > 2 && change < 0.01) break;
   }
   if (df) {  // effective degrees of freedom: trace of (H + R)⁻¹ H at the last weights
-    const SpMat R = penalty(pb, u);
-    const Eigen::MatrixXd M = Eigen::MatrixXd(SpMat(pb.H + R));
-    const Eigen::MatrixXd Hd = Eigen::MatrixXd(pb.H);
-    *df = Eigen::LDLT<Eigen::MatrixXd>(M).solve(Hd).trace();
+    const SpMat M = pb.H + penalty(pb, u);
+    solver.factorize(M);
+    *df = 0.0;
+    constexpr int kBlock = 64;  // columns of H solved at a time
+    for (int c0 = 0; c0 < np && solver.info() == Eigen::Success; c0 += kBlock) {
+      const int nb = std::min(kBlock, np - c0);
+      const Eigen::MatrixXd X = solver.solve(Eigen::MatrixXd(pb.H.middleCols(c0, nb)));
+      for (int j = 0; j < nb; ++j) *df += X(c0 + j, j);
+    }
   }
   return x;
 }
@@ -741,8 +750,31 @@ std::vector<InferredPoint> infer_points(const std::vector<Prepared>& trips,
 
 InferredLine infer_line(std::span<const InferTrip> trips_in, const LineInferOptions& o) {
   std::vector<Prepared> trips;
-  trips.reserve(trips_in.size());
-  for (const InferTrip& t : trips_in) trips.push_back(prepare(t, o));
+  // Trips are prepared independently (their force timelines are most of the
+  // work): up to options.threads workers, each taking the next trip.
+  trips.resize(trips_in.size());
+  {
+    std::atomic<std::size_t> next{0};
+    std::exception_ptr failed;
+    std::mutex failed_mutex;
+    auto work = [&] {
+      for (std::size_t k = next++; k < trips_in.size(); k = next++) {
+        try {
+          trips[k] = prepare(trips_in[k], o);
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(failed_mutex);
+          if (!failed) failed = std::current_exception();
+        }
+      }
+    };
+    const std::size_t workers =
+        std::min<std::size_t>(static_cast<std::size_t>(std::max(o.threads, 1)), trips_in.size());
+    std::vector<std::thread> pool;
+    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+    if (failed) std::rethrow_exception(failed);
+  }
 
   // The direction most trips run in; the others are not used (the equivalent
   // grade holds curve resistance, which depends on the direction).

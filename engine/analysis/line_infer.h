@@ -77,6 +77,7 @@ struct LineInferOptions {
   int min_windows_per_trip = 8;
   // Optional km-post bounds of the output (metres): the fit uses everything.
   std::optional<double> from_km_post_m, to_km_post_m;
+  int threads = 1;  // trips prepared in parallel (the result does not depend on it)
   // Keep every window's equation in InferredLine::window_log (diagnostics).
   bool keep_windows = false;
 };

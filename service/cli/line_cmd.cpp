@@ -24,6 +24,7 @@ struct Opts {
   std::string route, out;
   std::optional<double> from_km, to_km;
   bool import = false;
+  int threads = 2;
 };
 
 int import_cmd(const Opts& o) {
@@ -90,6 +91,7 @@ int infer_cmd(const Opts& o) {
   io.name = o.name;
   io.from_km = o.from_km;
   io.to_km = o.to_km;
+  io.estimator.threads = o.threads;
   if (o.from_km && o.to_km && !(*o.to_km > *o.from_km)) {
     std::cerr << "ltdscore line infer: error: --to-km must be greater than --from-km\n";
     return ltd::cli::kExitUsage;
@@ -171,6 +173,8 @@ ltd::cli::Command reg{
       inf->add_option("--name", o->name, "Profile name (default inferred-route-R)");
       inf->add_option("--from-km", o->from_km, "Only the part from this km post");
       inf->add_option("--to-km", o->to_km, "Only the part up to this km post");
+      inf->add_option("--threads", o->threads, "Trips prepared in parallel (same result)")
+          ->check(CLI::Range(1, 256));
       inf->add_flag("--import", o->import,
                     "Also import it into the store (next version of its name; recorded as "
                     "an inference)");

@@ -145,6 +145,7 @@ int run(const Opts& o) {
     // hash, so the batch below analyses the route's trips on it.
     InferLinesOptions io;
     io.reinfer_min_new = o.reinfer_after;
+    io.estimator.threads = std::max(o.jobs, 1);
     for (const InferLinesResult& r : infer_missing_lines(store.db(), io)) {
       if (!o.quiet)
         std::fprintf(stderr, "infer-lines: route %s: %s: %s\n", r.route.c_str(), r.action.c_str(),

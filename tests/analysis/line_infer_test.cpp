@@ -451,6 +451,22 @@ TEST_F(LineInfer, DISABLED_AccuracyGrowsWithTrips) {
   EXPECT_LE(rms16, rms4);
 }
 
+// Trips prepared on two threads give exactly the one-thread result.
+TEST_F(LineInfer, ThreadsDoNotChangeTheResult) {
+  ASSERT_TRUE(ok_) << "ltdscore generate failed";
+  const auto in = fleet("b").input(8);
+  LineInferOptions one, two;
+  two.threads = 2;
+  const InferredLine a = infer_line(in, one), b = infer_line(in, two);
+  ASSERT_EQ(a.sections.size(), b.sections.size());
+  for (std::size_t i = 0; i < a.sections.size(); ++i) {
+    EXPECT_EQ(a.sections[i].from_km_post_m, b.sections[i].from_km_post_m);
+    EXPECT_EQ(a.sections[i].permille, b.sections[i].permille);
+    EXPECT_EQ(a.sections[i].se_permille, b.sections[i].se_permille);
+  }
+  EXPECT_EQ(a.windows, b.windows);
+}
+
 TEST_F(LineInfer, TooFewTripsSaysHowManyAreMissing) {
   ASSERT_TRUE(ok_) << "ltdscore generate failed";
   const auto in = fleet("b").input(1);
