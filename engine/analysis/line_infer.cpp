@@ -750,7 +750,7 @@ std::vector<InferredPoint> infer_points(const std::vector<Prepared>& trips,
 
 InferredLine infer_line(std::span<const InferTrip> trips_in, const LineInferOptions& o) {
   std::vector<Prepared> trips;
-  // Trips are prepared independently (their force timelines are most of the
+  // Trips are prepared independently (their force timelines are a large part of the
   // work): up to options.threads workers, each taking the next trip.
   trips.resize(trips_in.size());
   {
