@@ -141,6 +141,8 @@ double* fluid_field(FluidBrakeParams& f, const std::string& key) {
       {"emergency_fill_mm", &FluidBrakeParams::emergency_fill_mm},
       {"exhaust_mm", &FluidBrakeParams::exhaust_mm},
       {"aux_charge_mm", &FluidBrakeParams::aux_charge_mm},
+      {"retarded_charge_kpa", &FluidBrakeParams::retarded_charge_kpa},
+      {"retarded_charge_mm", &FluidBrakeParams::retarded_charge_mm},
       {"quick_service_vent_mm", &FluidBrakeParams::quick_service_vent_mm},
       {"quick_service_close_kpa", &FluidBrakeParams::quick_service_close_kpa},
       {"emergency_chamber_l", &FluidBrakeParams::emergency_chamber_l},

@@ -38,7 +38,14 @@ struct FluidBrakeParams {
   double er_service_rate_kpa_s = 170.0 / 6.0;
   double er_release_rate_kpa_s = 50.0;
   double relay_band_kpa = 10.0;
-  double relay_feed_mm = 4.8;  // calibrated (§3 recharge table)
+  // Relay valve supply seat, the size of its exhaust seat (assumption): the
+  // source's pipe then follows the equalising reservoir, as a relay valve's
+  // does. (It was a calibrated 4.8 mm choke, fitted to the recharge table
+  // alone: it held each slave's pipe to a ~3 kPa/s rise after a release and
+  // took the release 10.9 s to the last valve after a full service, against
+  // the 8 s of §3; the recharge table is now met by the 120 valve's retarding
+  // part below. docs/engine.md "Fluid brake model".)
+  double relay_feed_mm = 15.0;
   double relay_exhaust_mm = 15.0;
   double driver_emergency_vent_mm = 25.0;
   // 120 distributing valve, per vehicle.
@@ -49,7 +56,15 @@ struct FluidBrakeParams {
   double service_fill_mm = 3.0;
   double emergency_fill_mm = 4.0;
   double exhaust_mm = 2.0;
-  double aux_charge_mm = 0.75;  // calibrated (§3 recharge table)
+  double aux_charge_mm = 0.72;  // calibrated (§3 recharge table)
+  // Retarding part (减速部) of the 120 valve's main valve: when the pipe
+  // leads the aux by more than retarded_charge_kpa (near a brake source, and
+  // after a deep application) the main piston moves on against the retarding
+  // spring into the retarded charge position, where the aux charges through
+  // the smaller retarded_charge_mm (rising to aux_charge_mm over lap_band_kpa
+  // below the threshold). Both calibrated (§3 recharge table); <= 0 mm: off.
+  double retarded_charge_kpa = 55.0;
+  double retarded_charge_mm = 0.61;
   double quick_service_vent_mm = 1.5;
   double quick_service_close_kpa = 50.0;
   double emergency_chamber_l = 1.5;

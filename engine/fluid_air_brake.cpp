@@ -311,6 +311,9 @@ void FluidAirBrake::step_valves(double h) {
   const double a_emfill = orifice_area_m2(f.emergency_fill_mm);
   const double a_exhaust = orifice_area_m2(f.exhaust_mm);
   const double a_charge = orifice_area_m2(f.aux_charge_mm);
+  const double a_retarded =
+      f.retarded_charge_mm > 0.0 ? orifice_area_m2(f.retarded_charge_mm) : a_charge;
+  const double retard_at = kpa_to_pa(f.retarded_charge_kpa);
   const double a_qs = orifice_area_m2(f.quick_service_vent_mm);
   const double a_ev = orifice_area_m2(f.emergency_vent_mm);
   const double a_ec = orifice_area_m2(f.emergency_chamber_choke_mm);
@@ -404,7 +407,12 @@ void FluidAirBrake::step_valves(double h) {
         }
         if (p > aux) {
           const double m_eq = (p - aux) / rt * (va * vc) / (va + vc);
-          const double m = transfer(p, aux, a_charge, t, h, m_eq);
+          // Retarding part: the charging choke falls from a_charge to
+          // a_retarded as pipe - aux rises through the lap band below the
+          // retarding threshold (a spring-loaded piston, no step in the flow).
+          const double r = clamp01((p - aux - (retard_at - lap_band)) / lap_band);
+          const double a = a_charge + r * (a_retarded - a_charge);
+          const double m = transfer(p, aux, a, t, h, m_eq);
           aux += m * rt / va;
           to_pipe -= m;
           p -= m * rt / vc;

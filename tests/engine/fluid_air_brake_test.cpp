@@ -260,7 +260,7 @@ double release_spread(double reduction, double delay) {
 }
 
 TEST(FluidBrake, ReleaseReachesEveryVehicleWithin8Seconds) {
-  for (double r : {50.0, 70.0, 100.0}) {
+  for (double r : {50.0, 70.0, 100.0, 170.0}) {
     const double last = release_spread(r, 3.0);
     std::printf("release after %.0f kPa: every valve released %.2f s after the command\n", r, last);
     EXPECT_GT(last, 0.0);
@@ -272,10 +272,58 @@ TEST(FluidBrake, ReleaseAfterFullServiceIsSlower) {
   // After a full service the aux has equalised with the cylinder (~458 kPa)
   // above the 430 kPa pipe: the pipe must climb ~40 kPa further before a
   // valve releases, so the release spreads more slowly than after 50 kPa
-  // (docs/engine.md: the 8 s fact is met for 50–100 kPa, not after 170).
+  // (still within the 8 s of §3: the test above).
   const double full = release_spread(170.0, 3.0), small = release_spread(50.0, 3.0);
   std::printf("release spread: 170 kPa %.2f s, 50 kPa %.2f s\n", full, small);
   EXPECT_GT(full, small);
+}
+
+TEST(FluidBrake, BrakeSourcesRaiseTheirPipeAtTheReleaseRateOfTheBrakeValve) {
+  // The relay valve keeps its pipe cell at the equalising reservoir: after a
+  // full service, 1 s after the slaves' release command (3 s delay) their
+  // pipe has climbed most of the ER's 50 kPa/s ramp, not the ~3 kPa/s a
+  // choked 4.8 mm feed allowed (which took the release 10.9 s to the last
+  // valve).
+  auto b = train(3.0);
+  b.command(0.0, service(170.0));
+  double t = run(b, 0.0, 60.0);
+  const double before = b.pipe_kpa_at(kSlave1);
+  EXPECT_NEAR(before, 430.0, 2.0);
+  b.command(t, kRelease);
+  run(b, t, t + 4.0);
+  const double rise = b.pipe_kpa_at(kSlave1) - before;
+  std::printf("slave 1 pipe %.1f kPa 1 s after its release command (+%.1f)\n",
+              b.pipe_kpa_at(kSlave1), rise);
+  EXPECT_GT(rise, 25.0);
+}
+
+TEST(FluidBrake, RetardingPartSlowsTheRechargeOnlyAfterDeepApplications) {
+  // The 120 valve's retarding part acts when the pipe leads the aux by more
+  // than 55 kPa: after a full service (aux 142 kPa down) it lengthens the
+  // recharge; after 50 kPa (aux 50 kPa down, the pipe never leads it by
+  // 55 kPa) the recharge is the same with the part switched off.
+  AirBrakeParams off;
+  off.fluid.retarded_charge_mm = 0.0;
+  auto recharge = [](double r, AirBrakeParams p) {
+    auto b = train(2.5, p);
+    b.command(0.0, service(r));
+    double t = run(b, 0.0, 90.0);
+    const double t0 = t;
+    b.command(t, kRelease);
+    while (t < t0 + 600.0) {
+      b.advance(t, kDt);
+      t += kDt;
+      const auto aux = b.aux_reservoir_kpa();
+      if (*std::min_element(aux.begin(), aux.end()) >= 580.0) return t - t0;
+    }
+    return -1.0;
+  };
+  const double on170 = recharge(170.0, {}), off170 = recharge(170.0, off);
+  const double on50 = recharge(50.0, {}), off50 = recharge(50.0, off);
+  std::printf("recharge with / without the retarding part: 170 kPa %.1f / %.1f s, "
+              "50 kPa %.1f / %.1f s\n", on170, off170, on50, off50);
+  EXPECT_GT(on170, 1.1 * off170);  // 202 against 172 s when measured
+  EXPECT_NEAR(on50, off50, 0.5);
 }
 
 TEST(FluidBrake, SlowestVehiclesSitInTheMiddleOfUnitsTwoAndThree) {
