@@ -479,7 +479,11 @@ SceneReconstruction reconstruct_scene(const ControlTimeline& tl, const Scene& sc
     const double dt = so.dt_s;
     const int head_every = std::max(1, static_cast<int>(std::lround(0.1 / dt)));
     ErrorSum err;
-    engine::GearCapacityMonitor gears(sim);
+    engine::GearCapacityLimits gear_limits;
+    gear_limits.coupler_limit_n = o.coupler_limit_kn * 1e3;
+    if (o.coupler_limit_kn != 2250.0)
+      gear_limits.coupler_limit_source = "reconstruction option coupler_limit_kn";
+    engine::GearCapacityMonitor gears(sim, gear_limits);
     CouplerPeak tensile, compressive;
     double sim_t_enter = kNaN, sim_t_exit = kNaN;
     bool energy_started = false;
@@ -630,7 +634,8 @@ void to_json(nlohmann::json& j, const ReconstructionOptions& o) {
        {"skip_transient_s", o.skip_transient_s},
        {"mass_scale_min", o.mass_scale_min},
        {"mass_scale_max", o.mass_scale_max},
-       {"series_step_s", o.series_step_s}};
+       {"series_step_s", o.series_step_s},
+       {"coupler_limit_kn", o.coupler_limit_kn}};
 }
 
 void to_json(nlohmann::json& j, const BrakeCalibration& b) {

@@ -87,6 +87,11 @@ struct ReconstructionOptions {
   double scale_min = 0.7, scale_max = 1.3;            // resistance scale bounds
   double brake_scale_min = 0.6, brake_scale_max = 1.4;
   double series_step_s = 1.0;  // sampling of the stored reconstruction series
+  // Coupler strength limit of the gear-capacity report (tension and
+  // compression): engine::GearCapacityLimits' 2,250 kN of TB/T 1335-1996
+  // (ltd-model §7). A passage over it, or with a gear solid, fails safety in
+  // the scores (scoring.h).
+  double coupler_limit_kn = 2250.0;
 };
 
 // One air-brake application's calibrated brake-efficiency scale.

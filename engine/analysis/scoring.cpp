@@ -105,7 +105,7 @@ std::vector<SceneScore> score_scenes(std::span<const SceneIndicators> trips,
       const auto& t = trips[i];
       const double plan = std::isnan(t.t_plan_s) ? plan_default : t.t_plan_s;
       dev[i] = std::abs(t.t_r_s - plan);
-      rf.add(std::abs(t.f_cmax_kn));
+      if (!t.beyond_gear_capacity()) rf.add(std::abs(t.f_cmax_kn));
       re.add(t.w_t_kwh);
       rt.add(dev[i]);
     }
@@ -117,7 +117,14 @@ std::vector<SceneScore> score_scenes(std::span<const SceneIndicators> trips,
       s.train_class = t.train_class;
       s.profile = profile.name;
       s.cohort_size = static_cast<int>(members.size());
-      s.n_f = normalise(std::abs(t.f_cmax_kn), rf.lo, rf.hi);
+      s.safety_failed = t.beyond_gear_capacity();
+      if (s.safety_failed) {
+        s.safety_failure = "beyond the draft gear's capacity: " +
+                           std::to_string(t.gear_solid_connections) + " connection(s) solid, " +
+                           std::to_string(t.gear_over_limit_connections) +
+                           " over the coupler limit";
+      }
+      s.n_f = s.safety_failed ? 0.0 : normalise(std::abs(t.f_cmax_kn), rf.lo, rf.hi);
       s.n_e = normalise(t.w_t_kwh, re.lo, re.hi);
       s.n_t = normalise(dev[i], rt.lo, rt.hi);
       if (std::isnan(s.n_f)) s.missing.push_back("f_cmax");
@@ -139,7 +146,10 @@ std::vector<SceneScore> score_scenes(std::span<const SceneIndicators> trips,
 void to_json(nlohmann::json& j, const SceneIndicators& s) {
   j = {{"trip_id", s.trip_id},     {"scene_id", s.scene_id}, {"train_class", s.train_class},
        {"driver_id", s.driver_id}, {"f_cmax_kn", s.f_cmax_kn}, {"w_t_kwh", s.w_t_kwh},
-       {"t_r_s", s.t_r_s},         {"t_plan_s", s.t_plan_s}, {"omega_m", s.omega_m}};
+       {"t_r_s", s.t_r_s},         {"t_plan_s", s.t_plan_s}, {"omega_m", s.omega_m},
+       {"gear_solid_connections", s.gear_solid_connections},
+       {"gear_over_limit_connections", s.gear_over_limit_connections},
+       {"beyond_gear_capacity", s.beyond_gear_capacity()}};
 }
 
 void to_json(nlohmann::json& j, const ScoreProfile& p) {
@@ -156,7 +166,9 @@ void to_json(nlohmann::json& j, const SceneScore& s) {
        {"parts", {{"f", s.part_f}, {"e", s.part_e}, {"t", s.part_t}, {"m", s.part_m}}},
        {"total", s.total},
        {"missing", s.missing},
-       {"force_free", s.force_free}};
+       {"force_free", s.force_free},
+       {"safety_failed", s.safety_failed}};
+  if (s.safety_failed) j["safety_failure"] = s.safety_failure;
 }
 
 }  // namespace ltd::analysis

@@ -20,6 +20,17 @@ struct SceneIndicators {
   double t_r_s = kNaN;      // running time A -> exit
   double t_plan_s = kNaN;   // planned running time; NaN = the cohort's median T_r
   int omega_m = 0;          // modular-manipulation conformance (0/1)
+  // Beyond the draft gear's capacity in this passage (the reconstruction's
+  // gear_capacity): connections that went solid, and connections whose force
+  // exceeded the coupler strength limit. Either makes the passage a safety
+  // failure: past that point the force is the locked stiffness's, not a
+  // physical one (a real train would have broken or buckled there), so it is
+  // not ranked as a large F_cmax (docs/analysis.md §7).
+  int gear_solid_connections = 0;
+  int gear_over_limit_connections = 0;
+  bool beyond_gear_capacity() const {
+    return gear_solid_connections > 0 || gear_over_limit_connections > 0;
+  }
 };
 
 struct ScoreProfile {
@@ -46,6 +57,12 @@ struct SceneScore {
   // reconstructed); its cohort is the force-free passages of the same scene
   // and class, and w_t, w_m are rescaled to sum to 1 (docs/analysis.md §7).
   bool force_free = false;
+  // The passage went beyond the gear's capacity: its safety part is a failure
+  // (n_f = 0, part_f = 0 whatever its F_cmax), and its F_cmax takes no part in
+  // the min/max range of the others (one run past the limit would otherwise
+  // squeeze every other passage's n_f towards 1). safety_failure says why.
+  bool safety_failed = false;
+  std::string safety_failure;
 };
 
 // One score per input, same order. Cohort = same scene_id and train_class,

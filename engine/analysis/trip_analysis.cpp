@@ -70,6 +70,9 @@ TripAnalysis analyze_trip(const TripInput& in, const AnalysisOptions& o) {
                                            *in.line, o.reconstruction);
       if (r.reconstruction->ok) {
         f_cmax = r.reconstruction->f_cmax_kn;
+        const engine::GearCapacityReport& g = r.reconstruction->gear_capacity;
+        r.indicators.gear_solid_connections = static_cast<int>(g.solid_connections());
+        r.indicators.gear_over_limit_connections = static_cast<int>(g.over_limit_connections());
         const CouplerPeak& p =
             std::abs(r.reconstruction->max_compressive.force_kn) > r.reconstruction->max_tensile.force_kn
                 ? r.reconstruction->max_compressive

@@ -47,8 +47,8 @@ json leaderboard(store::Connection& db, const std::string& scene, const std::str
   if (!exists.step()) throw ApiError(404, "NotFound", "no such scene");
   auto st = db.prepare(
       "SELECT s.trip_id, s.driver_id, t.driver_name, t.start_ms, s.total, s.part_f, s.part_e, "
-      "s.part_t, s.part_m, r.f_cmax_kn, r.w_t_kwh, r.t_r_s, r.omega_m FROM current_scores s "
-      "JOIN trips t ON t.id = s.trip_id LEFT JOIN current_scene_results r ON r.trip_id = "
+      "s.part_t, s.part_m, r.f_cmax_kn, r.w_t_kwh, r.t_r_s, r.omega_m, s.safety_failed "
+      "FROM current_scores s JOIN trips t ON t.id = s.trip_id LEFT JOIN current_scene_results r ON r.trip_id = "
       "s.trip_id AND r.scene_id = s.scene_id WHERE s.scene_id = ?1 AND s.profile = ?2 "
       "ORDER BY s.total DESC, s.trip_id LIMIT ?3");
   st.bind(1, scene).bind(2, profile).bind(3, static_cast<std::int64_t>(limit));
@@ -65,7 +65,8 @@ json leaderboard(store::Connection& db, const std::string& scene, const std::str
                      {"f_cmax_kn", column_json(st, 9)},
                      {"w_t_kwh", column_json(st, 10)},
                      {"t_r_s", column_json(st, 11)},
-                     {"omega_m", column_json(st, 12)}});
+                     {"omega_m", column_json(st, 12)},
+                     {"safety_failed", st.int64(13) != 0}});
   return {{"scene_id", scene}, {"profile", profile}, {"items", items}};
 }
 
@@ -86,16 +87,17 @@ ApiResponse scores_csv(store::Connection& db, const std::string& profile) {
   auto st = db.prepare(
       "SELECT s.trip_id, s.driver_id, t.driver_name, t.start_ms, t.train_number, s.scene_id, "
       "s.profile, s.total, s.part_f, s.part_e, s.part_t, s.part_m, r.f_cmax_kn, r.w_t_kwh, "
-      "r.t_r_s, r.omega_m FROM current_scores s JOIN trips t ON t.id = s.trip_id LEFT JOIN "
+      "r.t_r_s, r.omega_m, s.safety_failed FROM current_scores s JOIN trips t ON t.id = "
+      "s.trip_id LEFT JOIN "
       "current_scene_results r ON r.trip_id = s.trip_id AND r.scene_id = s.scene_id WHERE "
       "s.profile = ?1 ORDER BY t.start_ms, s.trip_id, s.scene_id");
   st.bind(1, profile);
   std::string body = "\xEF\xBB\xBF";  // BOM: Excel opens UTF-8 correctly
   body +=
       "trip_id,driver_id,driver_name,start,train_number,scene_id,profile,total,part_f,part_e,"
-      "part_t,part_m,f_cmax_kn,w_t_kwh,t_r_s,omega_m\r\n";
+      "part_t,part_m,f_cmax_kn,w_t_kwh,t_r_s,omega_m,safety_failed\r\n";
   while (st.step()) {
-    for (int c = 0; c < 16; ++c) {
+    for (int c = 0; c < 17; ++c) {
       if (c) body += ',';
       body += c == 3 ? local_time(st.int64(3)) : csv_value(st, c);
     }

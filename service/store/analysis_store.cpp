@@ -378,8 +378,9 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
         "max_tensile_km_post_m, max_tensile_t_s, max_compressive_kn, max_compressive_coupler, "
         "max_compressive_km_post_m, max_compressive_t_s, w_t_kwh, t_r_s, t_plan_s, omega_m, "
         "speed_error_mean_kmh, speed_error_max_kmh, reconstruction_ok, reconstruction_error, "
-        "calibrated, resistance_scale) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
-        "?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26)");
+        "calibrated, resistance_scale, gear_solid_connections, gear_over_limit_connections) "
+        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, "
+        "?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28)");
     Statement ss = db.prepare(
         "INSERT INTO scene_series (run_id, trip_id, scene_id, series, worst) "
         "VALUES (?1, ?2, ?3, ?4, ?5)");
@@ -440,6 +441,8 @@ void write_trip_outcome(Connection& db, std::int64_t run_id, const TripOutcome& 
         bind_real(sr, 22, r.speed_error_max_kmh);
         sr.bind(25, r.calibrated ? 1 : 0);
         bind_real(sr, 26, r.resistance_scale);
+        sr.bind(27, static_cast<std::int64_t>(ind.gear_solid_connections));
+        sr.bind(28, static_cast<std::int64_t>(ind.gear_over_limit_connections));
       }
       bind_real(sr, 17, ind.w_t_kwh);
       bind_real(sr, 18, ind.t_r_s);
@@ -564,7 +567,8 @@ RefreshResult refresh_scores(Connection& db, const std::vector<analysis::ScorePr
   {
     Statement st = db.prepare(
         "SELECT run_id, trip_id, scene_id, train_class, driver_id, f_cmax_kn, w_t_kwh, t_r_s, "
-        "t_plan_s, omega_m FROM current_scene_results "
+        "t_plan_s, omega_m, gear_solid_connections, gear_over_limit_connections "
+        "FROM current_scene_results "
         "WHERE trip_id NOT IN (SELECT trip_id FROM duplicate_trips) ORDER BY trip_id, scene_id");
     auto real_or_nan = [&](int c) { return st.is_null(c) ? analysis::kNaN : st.real(c); };
     while (st.step()) {
@@ -578,6 +582,8 @@ RefreshResult refresh_scores(Connection& db, const std::vector<analysis::ScorePr
       s.t_r_s = real_or_nan(7);
       s.t_plan_s = real_or_nan(8);
       s.omega_m = static_cast<int>(st.int64(9));
+      s.gear_solid_connections = st.is_null(10) ? 0 : static_cast<int>(st.int64(10));
+      s.gear_over_limit_connections = st.is_null(11) ? 0 : static_cast<int>(st.int64(11));
       run_of[{s.trip_id, s.scene_id}] = st.int64(0);
       ind.push_back(std::move(s));
     }
@@ -599,8 +605,9 @@ RefreshResult refresh_scores(Connection& db, const std::vector<analysis::ScorePr
   res.refresh_id = db.last_insert_rowid();
   Statement ins = db.prepare(
       "INSERT INTO scores (refresh_id, run_id, trip_id, scene_id, train_class, driver_id, "
-      "profile, cohort_size, n_f, n_e, n_t, part_f, part_e, part_t, part_m, total, missing) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)");
+      "profile, cohort_size, n_f, n_e, n_t, part_f, part_e, part_t, part_m, total, missing, "
+      "safety_failed) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
   for (const auto& p : profiles) {
     const std::vector<analysis::SceneScore> scores = analysis::score_scenes(ind, p);
     for (std::size_t i = 0; i < scores.size(); ++i) {
@@ -614,6 +621,7 @@ RefreshResult refresh_scores(Connection& db, const std::vector<analysis::ScorePr
       bind_real(ins, 11, s.n_t);
       ins.bind(12, s.part_f).bind(13, s.part_e).bind(14, s.part_t).bind(15, s.part_m);
       ins.bind(16, s.total).bind(17, nlohmann::json(s.missing).dump());
+      ins.bind(18, static_cast<std::int64_t>(s.safety_failed ? 1 : 0));
       ins.run();
       ins.reset();
       ++res.scores;

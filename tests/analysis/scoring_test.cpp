@@ -108,6 +108,47 @@ TEST(Scoring, PassagesWithoutForcesAreScoredForceFreeInACohortOfTheirOwn) {
   EXPECT_EQ(nlohmann::json(s[2])["force_free"], true);
 }
 
+TEST(Scoring, PassageBeyondTheGearCapacityFailsSafetyAndLeavesTheRangeOfTheOthers) {
+  // b went beyond the gear's capacity (a gear solid; then the over-limit case):
+  // its safety part is a failure whatever its F_cmax, and its 18 MN do not
+  // stretch the F range of a, c (which are normalised as if b were absent).
+  const auto a = trip("a", 1000, 100, 300, 1);
+  auto b = trip("b", -18000, 100, 300, 1);
+  b.gear_solid_connections = 3;
+  const auto c = trip("c", 2000, 100, 300, 1);
+  const auto p = ScoreProfile::safety_first();
+  const auto s = score_scenes(std::vector<SceneIndicators>{a, b, c}, p);
+  const auto without_b = score_scenes(std::vector<SceneIndicators>{a, c}, p);
+  EXPECT_FALSE(s[0].safety_failed);
+  EXPECT_FALSE(s[2].safety_failed);
+  EXPECT_DOUBLE_EQ(s[0].n_f, 1.0);
+  EXPECT_DOUBLE_EQ(s[2].n_f, 0.0);
+  EXPECT_DOUBLE_EQ(s[0].part_f, without_b[0].part_f);
+  EXPECT_DOUBLE_EQ(s[2].part_f, without_b[1].part_f);
+  EXPECT_EQ(s[1].cohort_size, 3);  // still in its cohort for energy and time
+  EXPECT_TRUE(s[1].safety_failed);
+  EXPECT_DOUBLE_EQ(s[1].n_f, 0.0);
+  EXPECT_DOUBLE_EQ(s[1].part_f, 0.0);
+  EXPECT_DOUBLE_EQ(s[1].total, 0.25 + 0.25 + 0.1);
+  EXPECT_NE(s[1].safety_failure.find("3 connection(s) solid"), std::string::npos);
+  const nlohmann::json j = s[1];
+  EXPECT_TRUE(j["safety_failed"].get<bool>());
+  EXPECT_TRUE(j.contains("safety_failure"));
+  EXPECT_FALSE(nlohmann::json(s[0])["safety_failed"].get<bool>());
+  EXPECT_FALSE(nlohmann::json(s[0]).contains("safety_failure"));
+  EXPECT_TRUE(nlohmann::json(b)["beyond_gear_capacity"].get<bool>());
+
+  // Over the coupler limit alone (no gear solid) fails the same way, even when
+  // its force is the smallest of the cohort (a limit lower than the forces).
+  auto d = trip("d", 500, 100, 300, 1);
+  d.gear_over_limit_connections = 1;
+  const auto t = score_scenes(std::vector<SceneIndicators>{a, c, d}, p);
+  EXPECT_TRUE(t[2].safety_failed);
+  EXPECT_DOUBLE_EQ(t[2].n_f, 0.0);
+  EXPECT_DOUBLE_EQ(t[0].n_f, 1.0);
+  EXPECT_FALSE(t[0].safety_failed);
+}
+
 TEST(Scoring, CustomProfileFromJson) {
   const auto p = ScoreProfile::from_json(
       nlohmann::json{{"name", "depot"}, {"w_f", 0.5}, {"w_e", 0.2}, {"w_t", 0.2}, {"w_m", 0.1}});

@@ -170,6 +170,55 @@ TEST(ScoreBatch, ScoresEveryTripThenIsIdempotent) {
   EXPECT_EQ(count(db, "SELECT count(*) FROM current_scores WHERE cohort_size = 5"), 10);
 }
 
+// A passage beyond the gear's capacity is a safety failure in the stored
+// scores (schema 0012): under the 2,250 kN coupler limit of TB/T 1335-1996
+// the fixture passages are within capacity and none fails; analysed again with
+// a coupler limit below their F_cmax, every passage is over it, the scene
+// results say how many connections, and every score fails safety (n_f = 0,
+// part_f = 0), the rest of the score unchanged.
+TEST(ScoreBatch, PassagesBeyondTheGearCapacityFailSafety) {
+  Fixture f;
+  BatchOptions o = test_batch_options();
+  ASSERT_TRUE(run_batch(f.store, o).complete);
+  auto& db = f.store.db();
+  EXPECT_EQ(count(db, "SELECT count(*) FROM current_scene_results WHERE "
+                      "gear_solid_connections = 0 AND gear_over_limit_connections = 0"),
+            4);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM current_scores WHERE safety_failed = 0 AND "
+                      "n_f IS NOT NULL"),
+            8);
+  const double f_min = [&] {
+    store::Statement st = db.prepare("SELECT min(f_cmax_kn) FROM current_scene_results");
+    EXPECT_TRUE(st.step());
+    return st.real(0);
+  }();
+  ASSERT_GT(f_min, 10.0);
+  std::map<std::string, double> part_e;
+  {
+    store::Statement st = db.prepare("SELECT trip_id || profile, part_e FROM current_scores");
+    while (st.step()) part_e[st.text(0)] = st.real(1);
+  }
+  o.analysis.reconstruction.coupler_limit_kn = 0.5 * f_min;
+  const BatchSummary s = run_batch(f.store, o);
+  ASSERT_TRUE(s.complete);
+  EXPECT_TRUE(s.refreshed);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM current_scene_results WHERE "
+                      "gear_over_limit_connections >= 1"),
+            4);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM current_scores WHERE safety_failed = 1 AND "
+                      "n_f = 0 AND part_f = 0"),
+            8);
+  store::Statement st = db.prepare("SELECT trip_id || profile, part_e FROM current_scores");
+  while (st.step()) EXPECT_DOUBLE_EQ(st.real(1), part_e.at(st.text(0))) << st.text(0);
+  // The trip's analysis JSON carries the failure with the scene's indicators.
+  const auto a = store::current_analysis(db, 1);
+  ASSERT_TRUE(a);
+  const auto& ind = a->analysis["scenes"][0]["indicators"];
+  EXPECT_TRUE(ind["beyond_gear_capacity"].get<bool>());
+  EXPECT_GE(ind["gear_over_limit_connections"].get<int>(), 1);
+  EXPECT_TRUE(a->analysis["scenes"][0]["reconstruction"]["gear_capacity"]["exceeded"].get<bool>());
+}
+
 // One parameter hash whoever starts the analysis: the CLI passed its
 // `--version` form ("ltdscore 0.1.0"), the API's rescore the bare version;
 // after the CLI's batch an API-equivalent batch finds nothing to do.
