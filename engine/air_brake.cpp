@@ -149,6 +149,7 @@ double* fluid_field(FluidBrakeParams& f, const std::string& key) {
       {"emergency_chamber_choke_mm", &FluidBrakeParams::emergency_chamber_choke_mm},
       {"emergency_sensitivity_kpa", &FluidBrakeParams::emergency_sensitivity_kpa},
       {"emergency_vent_mm", &FluidBrakeParams::emergency_vent_mm},
+      {"emergency_vent_close_kpa", &FluidBrakeParams::emergency_vent_close_kpa},
       {"accelerated_release_l", &FluidBrakeParams::accelerated_release_l},
       {"accelerated_release_mm", &FluidBrakeParams::accelerated_release_mm},
       {"accelerated_release_close_kpa", &FluidBrakeParams::accelerated_release_close_kpa},

@@ -71,6 +71,11 @@ struct FluidBrakeParams {
   double emergency_chamber_choke_mm = 1.2;
   double emergency_sensitivity_kpa = 60.0;
   double emergency_vent_mm = 12.0;
+  // The emergency valve vents the pipe while the emergency chamber, bleeding
+  // into the pipe through its choke, holds its piston against the spring:
+  // it closes once chamber - pipe falls below this (assumption), a few
+  // seconds after the pipe is empty, so that a release can recharge the pipe.
+  double emergency_vent_close_kpa = 10.0;
   // Accelerated release: a reservoir charged from the pipe (check valve) that
   // the released valve empties back into its own pipe while the cylinder
   // exhausts above the closing pressure, carrying the release wave.

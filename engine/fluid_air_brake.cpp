@@ -323,6 +323,7 @@ void FluidAirBrake::step_valves(double h) {
   const double s_service = kpa_to_pa(f.service_sensitivity_kpa);
   const double s_release = kpa_to_pa(f.release_sensitivity_kpa);
   const double s_emergency = kpa_to_pa(f.emergency_sensitivity_kpa);
+  const double ev_close = kpa_to_pa(f.emergency_vent_close_kpa);
   const double lap_band = kpa_to_pa(f.lap_band_kpa);
   const double qs_close = kpa_to_pa(f.quick_service_close_kpa);
   const std::size_t n = aux_pa_.size();
@@ -392,10 +393,15 @@ void FluidAirBrake::step_valves(double h) {
       }
       case kEmergency: {
         fill(a_emfill);
-        const double m = transfer(p, kPatm, a_ev, t, h, (p - kPatm) * vc / rt);
-        to_pipe -= m;
-        vented_kg_ += k * m;
-        p -= m * rt / vc;
+        // The vent stays open only while the chamber holds the emergency
+        // piston (ec - pipe above the closing pressure); before, it never
+        // closed, and no release after an emergency could recharge the pipe.
+        if (ec - p > ev_close) {
+          const double m = transfer(p, kPatm, a_ev, t, h, (p - kPatm) * vc / rt);
+          to_pipe -= m;
+          vented_kg_ += k * m;
+          p -= m * rt / vc;
+        }
         break;
       }
       default: {  // released: exhaust the cylinder, charge the aux

@@ -326,6 +326,30 @@ TEST(FluidBrake, RetardingPartSlowsTheRechargeOnlyAfterDeepApplications) {
   EXPECT_NEAR(on50, off50, 0.5);
 }
 
+TEST(FluidBrake, ReleaseAfterAnEmergencyRechargesThePipe) {
+  // The emergency valve closes once its chamber has bled into the empty pipe
+  // (before, its vent stayed open as long as the valve was in emergency, and
+  // a release after an emergency never recharged the pipe: every valve stayed
+  // applied). Released 15 s after the emergency, the brake sources recharge
+  // the pipe and every valve releases.
+  auto b = train(2.5);
+  b.command(0.0, kEmergency);
+  double t = run(b, 0.0, 15.0);
+  EXPECT_LT(b.pipe_kpa_at(160), 20.0);
+  const double t0 = t;
+  b.command(t, kRelease);
+  t = run(b, t, t + 90.0);
+  double last = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    ASSERT_GE(b.release_onset_s(i), t0) << "vehicle " << i << " never released";
+    last = std::max(last, b.release_onset_s(i) - t0);
+  }
+  std::printf("release after emergency: every valve released %.2f s after the command, "
+              "pipe %.1f kPa at vehicle 160 after 90 s\n", last, b.pipe_kpa_at(160));
+  EXPECT_GT(b.pipe_kpa_at(160), 500.0);
+  EXPECT_LT(mean(b.cylinder_kpa()), 50.0);
+}
+
 TEST(FluidBrake, SlowestVehiclesSitInTheMiddleOfUnitsTwoAndThree) {
   auto b = train(2.5);
   b.command(0.0, service(50.0));
