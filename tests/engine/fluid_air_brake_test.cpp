@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 #include "engine/orifice.h"
@@ -192,8 +193,8 @@ TEST(FluidBrake, EquilibriumCylinderPressureWithin2PercentOfTheTable) {
 
 // Apply, hold to equilibrium, release; the time from the release command until
 // every auxiliary reservoir is back at 580 kPa (the §3 definition).
-double recharge_time(double reduction, double delay) {
-  auto b = train(delay);
+double recharge_time(double reduction, double delay, AirBrakeParams p = {}) {
+  auto b = train(delay, std::move(p));
   b.command(0.0, service(reduction));
   double t = run(b, 0.0, 90.0);
   const double t_release = t;
@@ -304,22 +305,8 @@ TEST(FluidBrake, RetardingPartSlowsTheRechargeOnlyAfterDeepApplications) {
   // 55 kPa) the recharge is the same with the part switched off.
   AirBrakeParams off;
   off.fluid.retarded_charge_mm = 0.0;
-  auto recharge = [](double r, AirBrakeParams p) {
-    auto b = train(2.5, p);
-    b.command(0.0, service(r));
-    double t = run(b, 0.0, 90.0);
-    const double t0 = t;
-    b.command(t, kRelease);
-    while (t < t0 + 600.0) {
-      b.advance(t, kDt);
-      t += kDt;
-      const auto aux = b.aux_reservoir_kpa();
-      if (*std::min_element(aux.begin(), aux.end()) >= 580.0) return t - t0;
-    }
-    return -1.0;
-  };
-  const double on170 = recharge(170.0, {}), off170 = recharge(170.0, off);
-  const double on50 = recharge(50.0, {}), off50 = recharge(50.0, off);
+  const double on170 = recharge_time(170.0, 2.5), off170 = recharge_time(170.0, 2.5, off);
+  const double on50 = recharge_time(50.0, 2.5), off50 = recharge_time(50.0, 2.5, off);
   std::printf("recharge with / without the retarding part: 170 kPa %.1f / %.1f s, "
               "50 kPa %.1f / %.1f s\n", on170, off170, on50, off50);
   EXPECT_GT(on170, 1.1 * off170);  // 202 against 172 s when measured
