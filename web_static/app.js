@@ -662,6 +662,14 @@ async function pageTrip(id, mount) {
     { label: t('col_departure_test'), value: (r) => (r.dep == null ? t('none') : r.dep ? t('yes') : t('no')) },
   ], testRows, { cls: 'tests' })) : null;
 
+  // Beyond the draft gear's capacity (a gear solid, a force over the coupler
+  // limit): the passage's safety score is a failure, not a large number.
+  const gearCapacity = (g) => {
+    if (!g || g.exceeded == null) return t('none');
+    if (!g.exceeded) return h('span', { class: 'gear-capacity', dataset: { exceeded: 'false' } }, t('recon_gear_within'));
+    return h('strong', { class: 'gear-capacity gear-exceeded', dataset: { exceeded: 'true' } },
+      t('recon_gear_exceeded', { solid: g.solid_connections ?? 0, over: g.over_limit_connections ?? 0 }));
+  };
   const sceneSections = scenes.map((sc) => {
     const cycles = sc.cycles || [];
     const rec = sc.reconstruction || {};
@@ -695,6 +703,7 @@ async function pageTrip(id, mount) {
         [t('recon_max_compressive'), forceAt(rec.max_compressive)],
         [t('recon_calibrated'), rec.calibrated == null ? t('none') : rec.calibrated ? t('yes') : t('no')],
         [t('recon_resistance'), num(rec.resistance_scale, 2)],
+        [t('recon_gear_capacity'), gearCapacity(rec.gear_capacity)],
       ], { rowHeader: true, cls: 'kv' }));
   });
 

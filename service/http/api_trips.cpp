@@ -137,7 +137,8 @@ json trip_detail(store::Connection& db, std::int64_t id) {
       "speed_error_max_kmh, max_tensile_kn, max_tensile_coupler, max_tensile_t_s, "
       "max_tensile_km_post_m, max_compressive_kn, max_compressive_coupler, max_compressive_t_s, "
       "max_compressive_km_post_m, calibrated, resistance_scale, reconstruction_ok, "
-      "reconstruction_error, cycles, complete FROM current_scene_results WHERE trip_id = ?1 "
+      "reconstruction_error, cycles, complete, gear_solid_connections, "
+      "gear_over_limit_connections FROM current_scene_results WHERE trip_id = ?1 "
       "ORDER BY max_tensile_t_s, scene_id");
   s.bind(1, id);
   while (s.step()) {
@@ -160,7 +161,14 @@ json trip_detail(store::Connection& db, std::int64_t id) {
           {"max_compressive",
            {{"force_kn", column_json(s, 12)}, {"coupler", column_json(s, 13)},
             {"t_s", column_json(s, 14)}, {"km_post_m", column_json(s, 15)}}},
-          {"calibrated", column_json(s, 16)}, {"resistance_scale", column_json(s, 17)}}},
+          {"calibrated", column_json(s, 16)}, {"resistance_scale", column_json(s, 17)},
+          // Beyond the gear's capacity (schema 0012; null: not known, a row
+          // written before it): a safety failure (docs/analysis.md §7).
+          {"gear_capacity",
+           {{"solid_connections", column_json(s, 22)},
+            {"over_limit_connections", column_json(s, 23)},
+            {"exceeded", s.is_null(22) ? json(nullptr)
+                                       : json(s.int64(22) > 0 || s.int64(23) > 0)}}}}},
         {"scores", json::object()}};
   }
   auto k = db.prepare(
@@ -196,15 +204,16 @@ json trip_detail(store::Connection& db, std::int64_t id) {
   }
   out["cycles"] = trip_cycles;
   auto sc = db.prepare(
-      "SELECT scene_id, profile, total, part_f, part_e, part_t, part_m, cohort_size FROM "
-      "current_scores WHERE trip_id = ?1");
+      "SELECT scene_id, profile, total, part_f, part_e, part_t, part_m, cohort_size, "
+      "safety_failed FROM current_scores WHERE trip_id = ?1");
   sc.bind(1, id);
   while (sc.step()) {
     const std::string sid = sc.text(0);
     if (!scenes.count(sid)) continue;
     scenes[sid]["scores"][sc.text(1)] = {{"total", sc.real(2)}, {"f", sc.real(3)},
                                          {"e", sc.real(4)},     {"t", sc.real(5)},
-                                         {"m", sc.real(6)},     {"cohort_size", sc.int64(7)}};
+                                         {"m", sc.real(6)},     {"cohort_size", sc.int64(7)},
+                                         {"safety_failed", sc.int64(8) != 0}};
   }
   json sl = json::array();
   for (const auto& sid : order) sl.push_back(scenes[sid]);

@@ -368,6 +368,11 @@ try {
     check(focus.start <= focus.x && focus.x <= focus.end && (Math.abs(focus.x - focus.km) < 1e-6 || Math.abs(focus.x - focus.t) < 1e-6),
       `trip: the charts show the hit's position (${JSON.stringify(focus)})`);
   }
+  if (!NO_LINE) {  // the gear-capacity report of each reconstructed scene (safety failure when exceeded)
+    const gc = await page.evaluate(() => [...document.querySelectorAll('.gear-capacity')].map((e) => ({ x: e.dataset.exceeded, text: e.textContent })));
+    check(gc.length > 0 && gc.every((g) => (g.x === 'true' || g.x === 'false') && g.text.length > 0),
+      `trip: draft-gear capacity shown per reconstructed scene ${JSON.stringify(gc)}`);
+  }
   check(tv.cycles > 0, `trip: cycles table has ${tv.cycles} rows`);
   check(tv.facts >= 8, `trip: ${tv.facts} header facts`);
   await screenshot(page, 'trip.png', 'trip');

@@ -229,7 +229,8 @@ for (const t of trips) {
     scenes: [{
       scene_id: SCENE, from_km_post_m: SC_FROM, to_km_post_m: SC_TO, cycles: t.cycles,
       indicators: { f_cmax_kn: r1(Math.abs(t.fc)), w_t_kwh: r1(t.wt), t_r_s: t.tr, t_plan_s: T_PLAN, omega_m: t.omega },
-      reconstruction: { speed_error_mean_kmh: r2(between(0.5, 1.2)), speed_error_max_kmh: r2(between(1.6, 2.8)), max_tensile: t.maxTens, max_compressive: t.maxComp, calibrated: false, resistance_scale: 1.0 },
+      reconstruction: { speed_error_mean_kmh: r2(between(0.5, 1.2)), speed_error_max_kmh: r2(between(1.6, 2.8)), max_tensile: t.maxTens, max_compressive: t.maxComp, calibrated: false, resistance_scale: 1.0,
+        gear_capacity: { solid_connections: 0, over_limit_connections: 0, exceeded: false } },
       scores: { safety_first: t.scores.safety_first, energy_first: t.scores.energy_first },
     }],
     violations: t.violations,
