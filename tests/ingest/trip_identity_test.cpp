@@ -6,6 +6,8 @@
 // their hashes, with earlier duplicates listed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <string>
 #include <vector>
 
@@ -224,8 +226,21 @@ TEST(TripIdentity, StoreFromBeforeMigration0010GetsHashesAndListsEarlierDuplicat
     store::Connection c(db);
     c.exec("DROP VIEW duplicate_trips; DROP TABLE file_copies; DROP TABLE trip_contents;");
     const auto& m = store::migrations();
-    ASSERT_EQ(m.back().path, "schema/0010_trip_identity.sql");
-    c.exec("PRAGMA user_version=" + std::to_string(m[m.size() - 2].version));
+    const auto m10 = std::find_if(m.begin(), m.end(), [](const store::Migration& x) {
+      return x.path == "schema/0010_trip_identity.sql";
+    });
+    ASSERT_NE(m10, m.end());
+    // Migrations after 0010 are undone too, so that reopening applies 0010 and them again.
+    for (auto later = m10 + 1; later != m.end(); ++later) {
+      if (later->path.find("_gear_capacity") != std::string::npos) {
+        c.exec("ALTER TABLE scene_results DROP COLUMN gear_solid_connections;"
+               "ALTER TABLE scene_results DROP COLUMN gear_over_limit_connections;"
+               "ALTER TABLE scores DROP COLUMN safety_failed;");
+      } else {
+        FAIL() << "undo migration " << later->path << " here";
+      }
+    }
+    c.exec("PRAGMA user_version=" + std::to_string(m10->version - 1));
     c.exec("PRAGMA foreign_keys=OFF");
     c.exec(
         "INSERT INTO files (id, sha256, name, size, encoding, separator, km_unit, ingested_at, "
