@@ -311,6 +311,9 @@ void FluidAirBrake::step_valves(double h) {
   const double a_emfill = orifice_area_m2(f.emergency_fill_mm);
   const double a_exhaust = orifice_area_m2(f.exhaust_mm);
   const double a_charge = orifice_area_m2(f.aux_charge_mm);
+  const double a_retarded =
+      f.retarded_charge_mm > 0.0 ? orifice_area_m2(f.retarded_charge_mm) : a_charge;
+  const double retard_at = kpa_to_pa(f.retarded_charge_kpa);
   const double a_qs = orifice_area_m2(f.quick_service_vent_mm);
   const double a_ev = orifice_area_m2(f.emergency_vent_mm);
   const double a_ec = orifice_area_m2(f.emergency_chamber_choke_mm);
@@ -320,6 +323,7 @@ void FluidAirBrake::step_valves(double h) {
   const double s_service = kpa_to_pa(f.service_sensitivity_kpa);
   const double s_release = kpa_to_pa(f.release_sensitivity_kpa);
   const double s_emergency = kpa_to_pa(f.emergency_sensitivity_kpa);
+  const double ev_close = kpa_to_pa(f.emergency_vent_close_kpa);
   const double lap_band = kpa_to_pa(f.lap_band_kpa);
   const double qs_close = kpa_to_pa(f.quick_service_close_kpa);
   const std::size_t n = aux_pa_.size();
@@ -389,10 +393,15 @@ void FluidAirBrake::step_valves(double h) {
       }
       case kEmergency: {
         fill(a_emfill);
-        const double m = transfer(p, kPatm, a_ev, t, h, (p - kPatm) * vc / rt);
-        to_pipe -= m;
-        vented_kg_ += k * m;
-        p -= m * rt / vc;
+        // The vent stays open only while the chamber holds the emergency
+        // piston (ec - pipe above the closing pressure); before, it never
+        // closed, and no release after an emergency could recharge the pipe.
+        if (ec - p > ev_close) {
+          const double m = transfer(p, kPatm, a_ev, t, h, (p - kPatm) * vc / rt);
+          to_pipe -= m;
+          vented_kg_ += k * m;
+          p -= m * rt / vc;
+        }
         break;
       }
       default: {  // released: exhaust the cylinder, charge the aux
@@ -404,7 +413,12 @@ void FluidAirBrake::step_valves(double h) {
         }
         if (p > aux) {
           const double m_eq = (p - aux) / rt * (va * vc) / (va + vc);
-          const double m = transfer(p, aux, a_charge, t, h, m_eq);
+          // Retarding part: the charging choke falls from a_charge to
+          // a_retarded as pipe - aux rises through the lap band below the
+          // retarding threshold (a spring-loaded piston, no step in the flow).
+          const double r = clamp01((p - aux - (retard_at - lap_band)) / lap_band);
+          const double a = a_charge + r * (a_retarded - a_charge);
+          const double m = transfer(p, aux, a, t, h, m_eq);
           aux += m * rt / va;
           to_pipe -= m;
           p -= m * rt / vc;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 #include "engine/orifice.h"
@@ -192,8 +193,8 @@ TEST(FluidBrake, EquilibriumCylinderPressureWithin2PercentOfTheTable) {
 
 // Apply, hold to equilibrium, release; the time from the release command until
 // every auxiliary reservoir is back at 580 kPa (the §3 definition).
-double recharge_time(double reduction, double delay) {
-  auto b = train(delay);
+double recharge_time(double reduction, double delay, AirBrakeParams p = {}) {
+  auto b = train(delay, std::move(p));
   b.command(0.0, service(reduction));
   double t = run(b, 0.0, 90.0);
   const double t_release = t;
@@ -260,7 +261,7 @@ double release_spread(double reduction, double delay) {
 }
 
 TEST(FluidBrake, ReleaseReachesEveryVehicleWithin8Seconds) {
-  for (double r : {50.0, 70.0, 100.0}) {
+  for (double r : {50.0, 70.0, 100.0, 170.0}) {
     const double last = release_spread(r, 3.0);
     std::printf("release after %.0f kPa: every valve released %.2f s after the command\n", r, last);
     EXPECT_GT(last, 0.0);
@@ -272,10 +273,68 @@ TEST(FluidBrake, ReleaseAfterFullServiceIsSlower) {
   // After a full service the aux has equalised with the cylinder (~458 kPa)
   // above the 430 kPa pipe: the pipe must climb ~40 kPa further before a
   // valve releases, so the release spreads more slowly than after 50 kPa
-  // (docs/engine.md: the 8 s fact is met for 50–100 kPa, not after 170).
+  // (still within the 8 s of §3: the test above).
   const double full = release_spread(170.0, 3.0), small = release_spread(50.0, 3.0);
   std::printf("release spread: 170 kPa %.2f s, 50 kPa %.2f s\n", full, small);
   EXPECT_GT(full, small);
+}
+
+TEST(FluidBrake, BrakeSourcesRaiseTheirPipeAtTheReleaseRateOfTheBrakeValve) {
+  // The relay valve keeps its pipe cell at the equalising reservoir: after a
+  // full service, 1 s after the slaves' release command (3 s delay) their
+  // pipe has climbed most of the ER's 50 kPa/s ramp, not the ~3 kPa/s a
+  // choked 4.8 mm feed allowed (which took the release 10.9 s to the last
+  // valve).
+  auto b = train(3.0);
+  b.command(0.0, service(170.0));
+  double t = run(b, 0.0, 60.0);
+  const double before = b.pipe_kpa_at(kSlave1);
+  EXPECT_NEAR(before, 430.0, 2.0);
+  b.command(t, kRelease);
+  run(b, t, t + 4.0);
+  const double rise = b.pipe_kpa_at(kSlave1) - before;
+  std::printf("slave 1 pipe %.1f kPa 1 s after its release command (+%.1f)\n",
+              b.pipe_kpa_at(kSlave1), rise);
+  EXPECT_GT(rise, 25.0);
+}
+
+TEST(FluidBrake, RetardingPartSlowsTheRechargeOnlyAfterDeepApplications) {
+  // The 120 valve's retarding part acts when the pipe leads the aux by more
+  // than 55 kPa: after a full service (aux 142 kPa down) it lengthens the
+  // recharge; after 50 kPa (aux 50 kPa down, the pipe never leads it by
+  // 55 kPa) the recharge is the same with the part switched off.
+  AirBrakeParams off;
+  off.fluid.retarded_charge_mm = 0.0;
+  const double on170 = recharge_time(170.0, 2.5), off170 = recharge_time(170.0, 2.5, off);
+  const double on50 = recharge_time(50.0, 2.5), off50 = recharge_time(50.0, 2.5, off);
+  std::printf("recharge with / without the retarding part: 170 kPa %.1f / %.1f s, "
+              "50 kPa %.1f / %.1f s\n", on170, off170, on50, off50);
+  EXPECT_GT(on170, 1.1 * off170);  // 202 against 172 s when measured
+  EXPECT_NEAR(on50, off50, 0.5);
+}
+
+TEST(FluidBrake, ReleaseAfterAnEmergencyRechargesThePipe) {
+  // The emergency valve closes once its chamber has bled into the empty pipe
+  // (before, its vent stayed open as long as the valve was in emergency, and
+  // a release after an emergency never recharged the pipe: every valve stayed
+  // applied). Released 15 s after the emergency, the brake sources recharge
+  // the pipe and every valve releases.
+  auto b = train(2.5);
+  b.command(0.0, kEmergency);
+  double t = run(b, 0.0, 15.0);
+  EXPECT_LT(b.pipe_kpa_at(160), 20.0);
+  const double t0 = t;
+  b.command(t, kRelease);
+  t = run(b, t, t + 90.0);
+  double last = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    ASSERT_GE(b.release_onset_s(i), t0) << "vehicle " << i << " never released";
+    last = std::max(last, b.release_onset_s(i) - t0);
+  }
+  std::printf("release after emergency: every valve released %.2f s after the command, "
+              "pipe %.1f kPa at vehicle 160 after 90 s\n", last, b.pipe_kpa_at(160));
+  EXPECT_GT(b.pipe_kpa_at(160), 500.0);
+  EXPECT_LT(mean(b.cylinder_kpa()), 50.0);
 }
 
 TEST(FluidBrake, SlowestVehiclesSitInTheMiddleOfUnitsTwoAndThree) {
