@@ -109,15 +109,21 @@ std::vector<Command> Driver::update(const Observation& o) {
         ++next_stop_;
       }
       break;
-    case Phase::kRestart:
-      // Wait for the recharge, then power away.
-      if (!applied_ && o.t_s - t_release_ >= recharge_time_s(last_reduction_) &&
+    case Phase::kRestart: {
+      // Wait for the recharge, then power away. The model has no independent
+      // brake to hold the locomotives, so a released train may start to roll
+      // (slack run-out, a slight grade) before the 142 s of a 100 kPa hold are
+      // up: then the driver powers away at once rather than let it roll and
+      // stop again, as long as the pipe is charged.
+      const bool rolling = o.speed_kmh > 0.3;
+      if (!applied_ && (o.t_s - t_release_ >= recharge_time_s(last_reduction_) || rolling) &&
           o.pipe_kpa >= 580.0) {
         handle_to(Mode::kTraction, 0.2, o, "depart");
         phase_ = Phase::kRun;
         next_decision_t_ = o.t_s + 8.0;
       }
       break;
+    }
     case Phase::kDone: break;
   }
   return due;
@@ -133,7 +139,10 @@ void Driver::brake_test(const Observation& o) {
       }
       break;
     case 1:
-      if (o.t_s - t_apply_ >= trip_.brake_test_hold_s) {
+      // The hold is timed from the gauge settling at the reduction (the
+      // equalising reservoir takes ~5 s to fall 100 kPa), as the list counts it.
+      if (test_full_t_ < 0 && o.eq_kpa <= 600.0 - 100.0 + 0.5) test_full_t_ = o.t_s;
+      if (test_full_t_ >= 0 && o.t_s - test_full_t_ >= trip_.brake_test_hold_s) {
         schedule(make_command(Command::Kind::kRelease, 0, "brake_test"), o.t_s);
         test_step_ = 2;
       }
@@ -270,7 +279,9 @@ void Driver::cyclic(const Observation& o, const Downgrade& dg) {
       double r = trip_.reduction_kpa;
       if (early) r = std::min(r + 10.0, 80.0);
       Command c = make_command(Command::Kind::kService, r, "cyclic", "B");
-      c.recharged = !early;
+      // The truth: were the reservoirs recharged (the recharge time of the
+      // last reduction passed), whatever the driver's own rule.
+      c.recharged = o.t_s - t_release_ >= recharge_time_s(last_reduction_);
       schedule(c, o.t_s);
       if (mode_ != Mode::kElectricBrake || std::abs(level_ - h_.eb_during_brake) > 0.005)
         handle_to(Mode::kElectricBrake, h_.eb_during_brake, o, "cyclic", "", 0.8);
@@ -339,8 +350,12 @@ void Driver::stopping(const Observation& o) {
       handle_to(Mode::kIdle, 0, o, "stop");
       return;
     }
-    if (!applied_) {  // hold the train at rest
-      schedule(make_command(Command::Kind::kService, 50, "stop_hold"), o.t_s);
+    // Hold the train at rest: the driver makes the reduction up to his hold
+    // (depot list: >= 100 kPa 30 s after the stop), or keeps what the stop
+    // brake left (50 kPa when he stopped on the electric brake alone).
+    const double hold = std::max(h_.stop_hold_reduction_kpa, applied_ ? reduction_ : 50.0);
+    if (!applied_ || reduction_ < hold - 0.5) {
+      schedule(make_command(Command::Kind::kService, hold, "stop_hold"), o.t_s);
       return;
     }
     phase_ = Phase::kDwell;

@@ -30,7 +30,7 @@ struct Command {
   double value = 0;  // handle level 0–1, or total reduction (kPa) for kService
   std::string reason;     // brake_test | cruise | cyclic | stop | depart | adjust | ...
   std::string key_point;  // B | C' | C | C'' (cyclic braking, ltd-model §8), "" otherwise
-  bool recharged = true;  // applications: auxiliary reservoirs recharged per the driver's rule
+  bool recharged = true;  // applications: the recharge time of the last reduction had passed
 };
 std::string to_string(Command::Kind k);
 inline Command make_command(Command::Kind kind, double value, std::string reason,
@@ -103,6 +103,7 @@ class Driver {
 
   Phase phase_ = Phase::kBrakeTest;
   int test_step_ = 0;
+  double test_full_t_ = -1;  // brake test: time the reduction was reached, -1 not yet
   double phase_t_ = 0;
   double still_since_ = -1;  // time the head came to rest (stopping phase), -1 moving
   bool departed_ = false;

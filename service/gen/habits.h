@@ -28,7 +28,7 @@ struct DriverHabits {
   double eb_before_release = 0.50;     // N_C'C''
   double eb_after_release = 0.75;      // N_C''D
   double eb_max = 0.85;                // highest EB level the driver uses
-  double recharge_factor = 1.15;       // waits recharge_time × this before re-applying
+  double recharge_factor = 1.15;       // waits recharge_time × this before re-applying at v_B
   bool respects_limits = true;         // false: lets speed run up to the limit
   // Ordinary driving.
   double cruise_margin_kmh = 4.0;      // cruise this far below the limit
@@ -36,15 +36,26 @@ struct DriverHabits {
   double reaction_mean_s = 1.2;        // delay from a decision to the handle
   double reaction_sd_s = 0.4;
   double decision_interval_s = 3.0;    // how often the handle is reconsidered when cruising
+  // Stops: the reduction held at rest (made up to this 2–5 s after the stop);
+  // 0 = holds what the stop brake left (60–70 kPa, or 50 when none).
+  double stop_hold_reduction_kpa = 100.0;
+  // The check-list items (docs/checks.md ids) these habits make fire, the one
+  // place the generator states it (docs/generator.md "Habits and the check
+  // list"); tests/analysis/generated_checks_test.cpp holds the fleet to it.
+  std::vector<std::string> expected_checks;
 
   nlohmann::ordered_json to_json() const;
 };
 
 // The three drivers of the demo fleet (docs/generator.md): A releases at
-// 40–45 km/h, B at 50–57 km/h with near-full electric braking, C early and low
-// at 30–38 km/h and re-applies before recharge is complete.
+// 40–45 km/h and keeps every rule; B releases at 52–58 km/h with full
+// electric braking and re-applies at v_B before the recharge is complete
+// (a high release makes the cycle short); C releases low, 24–33 km/h (below
+// the heavy-haul 30 km/h on some cycles), and holds at stops only what the
+// stop brake left.
 std::vector<DriverHabits> demo_drivers();
-// `n` drivers for a fleet: the demo archetypes in turn, each jittered by `rng`.
+// `n` drivers for a fleet: the demo archetypes in turn, each jittered by `rng`
+// within its archetype's band (a variant keeps the archetype's check items).
 std::vector<DriverHabits> fleet_drivers(int n, std::uint64_t seed);
 
 }  // namespace ltd::gen

@@ -92,7 +92,7 @@ TripVariation draw_variation(const TripSpec& spec, const Route& route, double tr
   if (rng.chance(h.heavier_reduction_p)) v.driving.reduction_kpa = rng.chance(0.6) ? 60 : 70;
   if (rng.chance(h.heavier_reduction_p * 0.3)) v.driving.reduction_kpa = 80;
   v.driving.brake_test_start_s = rng.uniform(15.0, 40.0);
-  v.driving.brake_test_hold_s = rng.uniform(60.0, 120.0);
+  v.driving.brake_test_hold_s = rng.uniform(62.0, 120.0);  // >= 60 s with a margin
 
   // Stops: sometimes a station stop at an intermediate station (at its exit
   // signal, held red), sometimes a red automatic block signal on level track;
@@ -237,6 +237,7 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
   auto execute = [&](const Command& c, const std::string& source) {
     const DeviceSample x = sample();
     const double prev_eb = eb_level_now;  // electric-brake level before this command
+    const double prev_reduction = valve.reduction_kpa();  // the reduction a release ends
     ordered_json op = point(x);
     op["kind"] = to_string(c.kind);
     op["source"] = source;
@@ -314,7 +315,7 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
         open_cycle["C"] = point(x);
         open_cycle["release_kmh"] = r1(x.speed_kmh);
         open_cycle["recharge_needed_s"] =
-            r1(Driver::recharge_time_s(valve.reduction_kpa() > 0 ? valve.reduction_kpa() : 50));
+            r1(Driver::recharge_time_s(prev_reduction > 0 ? prev_reduction : 50));
         if (!open_cycle.contains("C'")) {
           open_cycle["C'"] = open_cycle["B"];
           open_cycle["N_BC'"] = prev_eb;

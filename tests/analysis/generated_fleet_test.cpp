@@ -7,6 +7,9 @@
 // checks on every export of an existing `ltdscore generate --out DIR` fleet
 // instead (opt-in, e.g. the 200-trip benchmark fleet: ~4 min on one core):
 //   LTD_ANALYSIS_FLEET=/tmp/f200 ./build/tests/ltd_analysis_tests --gtest_filter='GeneratedFleet.*'
+//
+// GeneratedFleetChecks (the depot check list against the drivers' habits)
+// generates its own 9 trips, 3 per driver; LTD_CHECKS_FLEET=DIR likewise.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,10 +18,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <unistd.h>
+#include <vector>
 
 #include "engine/analysis/trip_analysis.h"
 #include "engine/catalogue.h"
@@ -34,61 +39,73 @@ namespace fs = std::filesystem;
 
 using ltd::testutil::slurp;
 
-class GeneratedFleet : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    if (const char* fleet = std::getenv("LTD_ANALYSIS_FLEET"); fleet && *fleet) {
-      dir_ = fleet;
-      external_ = true;
-      status_ = fs::is_directory(dir_) ? 0 : -1;
+// The records of a fleet directory (not the truth files), sorted.
+std::vector<fs::path> fleet_records(const fs::path& dir) {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const fs::path truth = e.path().parent_path() / (e.path().stem().string() + ".truth.json");
+    if (!e.path().string().ends_with(".truth.json") && fs::exists(truth)) out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// One record of a fleet: its name, its truth file and the parsed export.
+struct Record {
+  std::string name;
+  nlohmann::json truth;
+  ingest::ParsedFile parsed;
+};
+Record load_record(const fs::path& record) {
+  Record r;
+  r.name = record.filename().string();
+  r.truth = nlohmann::json::parse(
+      slurp(record.parent_path() / (r.name.substr(0, r.name.rfind('.')) + ".truth.json")));
+  ingest::ParseOptions po;
+  po.file_name = r.name;
+  r.parsed = ingest::parse_lkj(slurp(record), po);
+  return r;
+}
+
+// `ltdscore generate` on the demo line into a fresh temporary directory, or
+// the existing fleet named by the environment variable `env` (opt-in).
+struct FleetDir {
+  fs::path dir;
+  int status = -1;
+  bool external = false;
+  void make(const char* env, const std::string& tag, const std::string& options) {
+    if (const char* fleet = std::getenv(env); fleet && *fleet) {
+      dir = fleet;
+      external = true;
+      status = fs::is_directory(dir) ? 0 : -1;
       return;
     }
-    dir_ = fs::temp_directory_path() / ("ltd_analysis_fleet_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    const std::string cmd = std::string(LTDSCORE_BIN) +
-                            " generate --line daqin-demo --trips 3 --drivers 3 --threads 2 "
-                            "--quiet --out " + dir_.string();
-    status_ = std::system(cmd.c_str());
+    dir = fs::temp_directory_path() / ("ltd_analysis_" + tag + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const std::string cmd = std::string(LTDSCORE_BIN) + " generate --line daqin-demo " + options +
+                            " --threads 2 --quiet --out " + dir.string();
+    status = std::system(cmd.c_str());
   }
-  static void TearDownTestSuite() {
-    if (!external_) fs::remove_all(dir_);
+  void remove() const {
+    if (!external) fs::remove_all(dir);
   }
-  // The records of the fleet (not the truth files), sorted.
-  static std::vector<fs::path> records() {
-    std::vector<fs::path> out;
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      const fs::path truth = e.path().parent_path() / (e.path().stem().string() + ".truth.json");
-      if (!e.path().string().ends_with(".truth.json") && fs::exists(truth)) out.push_back(e.path());
-    }
-    std::sort(out.begin(), out.end());
-    return out;
-  }
+};
+
+class GeneratedFleet : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { fleet_.make("LTD_ANALYSIS_FLEET", "fleet", "--trips 3 --drivers 3"); }
+  static void TearDownTestSuite() { fleet_.remove(); }
+  static std::vector<fs::path> records() { return fleet_records(fleet_.dir); }
   // 3 generated here, or every record of the external fleet.
   static void expect_record_count(std::size_t n) {
-    if (external_) {
+    if (fleet_.external) {
       EXPECT_GT(n, 0u);
     } else {
       EXPECT_EQ(n, 3u);
     }
   }
-  // One record of the fleet: its name, its truth file and the parsed export.
-  struct Record {
-    std::string name;
-    nlohmann::json truth;
-    ingest::ParsedFile parsed;
-  };
-  static Record load(const fs::path& record) {
-    Record r;
-    r.name = record.filename().string();
-    r.truth = nlohmann::json::parse(slurp(dir_ / (r.name.substr(0, r.name.rfind('.')) + ".truth.json")));
-    ingest::ParseOptions po;
-    po.file_name = r.name;
-    r.parsed = ingest::parse_lkj(slurp(record), po);
-    return r;
-  }
-  static inline fs::path dir_;
-  static inline int status_ = -1;
-  static inline bool external_ = false;
+  static Record load(const fs::path& record) { return load_record(record); }
+  static inline FleetDir fleet_;
 };
 
 // The daqin-demo profile as the analysis sees it: engine line and km-post frame.
@@ -118,13 +135,13 @@ DemoLine demo_line() {
 }
 
 TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
-  ASSERT_EQ(status_, 0) << "ltdscore generate failed";
+  ASSERT_EQ(fleet_.status, 0) << "ltdscore generate failed";
   const DemoLine demo = demo_line();
 
   int files = 0, cycles_checked = 0;
   for (const fs::path& record : records()) {
     const std::string name = record.filename().string();
-    const fs::path truth_path = dir_ / (name.substr(0, name.rfind('.')) + ".truth.json");
+    const fs::path truth_path = fleet_.dir / (name.substr(0, name.rfind('.')) + ".truth.json");
     SCOPED_TRACE(name);
     ++files;
     const auto truth = nlohmann::json::parse(slurp(truth_path));
@@ -186,7 +203,7 @@ TEST_F(GeneratedFleet, KeyPointsMatchTheTruth) {
 // 2 km/h per scene (ltd-model §10), and the maximum tensile and compressive
 // coupler forces within 15 % of the simulated truth of the same scene.
 TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
-  ASSERT_EQ(status_, 0) << "ltdscore generate failed";
+  ASSERT_EQ(fleet_.status, 0) << "ltdscore generate failed";
   const DemoLine demo = demo_line();
   const std::vector<fs::path> fleet = records();
   expect_record_count(fleet.size());
@@ -245,82 +262,202 @@ TEST_F(GeneratedFleet, ReconstructsGeneratedTrips) {
   EXPECT_GE(scenes_checked, 4);
 }
 
-// The depot check list on the generated fleet: every habit the generator
-// gives a driver that its truth shows acted out fires the item it should
-// (a release below the class's limit 货车低速缓解, a re-application before the
-// recharge recharge_incomplete, electric braking at full level eb_full_level),
-// an item of ours or the list fires only with its act in the truth, and the
-// steady driver fires none of the handling items.
-TEST_F(GeneratedFleet, HabitsShowAsTheirItems) {
-  ASSERT_EQ(status_, 0) << "ltdscore generate failed";
-  const DemoLine demo = demo_line();
-  int steady = 0, acted = 0;
-  for (const fs::path& record : records()) {
-    const Record rec = load(record);
-    const std::string& name = rec.name;
-    const auto& truth = rec.truth;
-    SCOPED_TRACE(name);
-    const auto a = analyze_trip(demo.input(name, rec.parsed));
-    auto status = [&](const std::string& id) {
+
+// ---- The depot check list on a generated fleet (docs/generator.md "Habits
+// and the check list"). 3 drivers × 3 trips, analysed without the
+// reconstruction (no check item needs it but coupler_force_high).
+// LTD_CHECKS_FLEET=DIR runs the same tests on an existing fleet instead.
+
+// The handling items: every judged item a driver's handling of the run can
+// fire — the groups automatic_brake, independent_brake and handling, and the
+// rules of ours but coupler_force_high (a limit on the reconstructed forces,
+// not an act of the driver). Not among them: the brake tests (standstill_tests;
+// the steady driver is held to origin_brake_test separately) and the listed,
+// not judged, items (LKJ events, modular_conformance).
+const std::vector<std::string> kHandlingItems = {
+    // automatic_brake
+    "initial_reduction_low", "cumulative_reduction_high", "pipe_over_standard",
+    "release_after_emergency", "stop_no_hold", "release_speed_low", "pipe_low_moving",
+    // independent_brake
+    "stop_on_independent", "dragging_brake", "independent_release_after_emergency", "big_split",
+    "eb_only_stop", "eb_cancelled_in_reduction", "eb_with_cylinder", "cylinder_on_in_eb_emergency",
+    // handling
+    "powering_after_release", "reversing_moving", "handle_not_zero_after_stop",
+    "stop_between_stations", "neutral_section_handle", "neutral_section_speed",
+    "move_off_undercharged", "stop_no_independent",
+    // ours
+    "emergency_application", "recharge_incomplete", "overspeed", "eb_full_level"};
+
+bool is_handling(const std::string& id) {
+  return std::find(kHandlingItems.begin(), kHandlingItems.end(), id) != kHandlingItems.end();
+}
+
+class GeneratedFleetChecks : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { fleet_.make("LTD_CHECKS_FLEET", "checks", "--trips 9 --drivers 3"); }
+  static void TearDownTestSuite() { fleet_.remove(); }
+  // Every trip of the fleet with its check results (no reconstruction).
+  struct Trip {
+    Record rec;
+    TripAnalysis a;
+    std::string status(const std::string& id) const {
       for (const CheckResult& c : a.checks)
-        if (c.item->id == id) return std::string(to_string(c.status));
-      return std::string("absent");
-    };
-    // What the truth shows the driver did.
-    const double limit = a.train.min_release_speed_kmh;
-    bool low_release = false, early_reapply = false, full_eb = false;
+        if (c.item->id == id) return to_string(c.status);
+      return "absent";
+    }
+  };
+  static std::vector<Trip> trips() {
+    const DemoLine demo = demo_line();
+    AnalysisOptions o;
+    o.reconstruct = false;
+    std::vector<Trip> out;
+    for (const fs::path& record : fleet_records(fleet_.dir)) {
+      Trip t{load_record(record), {}};
+      t.a = analyze_trip(demo.input(t.rec.name, t.rec.parsed), o);
+      out.push_back(std::move(t));
+    }
+    return out;
+  }
+  static inline FleetDir fleet_;
+};
+
+// The list above is the catalogue's judged items of those groups: an item
+// added to the catalogue has to be classified here.
+TEST(GeneratedFleetChecksList, HandlingItemsAreTheCataloguesJudgedHandlingItems) {
+  std::vector<std::string> from_catalogue;
+  for (const CheckItem& it : check_catalogue()) {
+    const std::string g = it.group;
+    if (it.judged && g != "standstill_tests" && g != "lkj" && std::string(it.id) != "coupler_force_high")
+      from_catalogue.push_back(it.id);
+  }
+  std::vector<std::string> listed = kHandlingItems;
+  std::sort(from_catalogue.begin(), from_catalogue.end());
+  std::sort(listed.begin(), listed.end());
+  EXPECT_EQ(listed, from_catalogue);
+}
+
+// Every habit the generator gives a driver (DriverHabits::expected_checks,
+// written to the truth) shows up as its item, and a driver fires no handling
+// item his habits do not give him: the steady driver (no expected items)
+// fires none. An expected item must fire on at least two thirds of its
+// driver's trips (2 of 3 here). Why not every trip: two of the habits act
+// through a per-cycle draw — the low releaser's cycles are below 30 km/h only
+// when the trip's mean release and a cycle's spread put one there (trip mean
+// 26–32 km/h), the early re-applier's only when a cycle regains v_B within the
+// 65 s a 50 kPa reduction needs (on the 21-trip demo fleet: 7 of 7 and 6 of 7
+// trips). One trip in three may miss its draw; a habit that no longer
+// produces its item fails on two.
+TEST_F(GeneratedFleetChecks, HabitsFireTheirItemsAndNothingElse) {
+  ASSERT_EQ(fleet_.status, 0) << "ltdscore generate failed";
+  struct DriverCount {
+    std::string archetype;
+    std::vector<std::string> expected;
+    int trips = 0;
+    std::map<std::string, int> fired;  // item -> trips it fired on
+  };
+  std::map<std::string, DriverCount> drivers;
+  const std::vector<Trip> fleet = trips();
+  if (!fleet_.external) {
+    EXPECT_EQ(fleet.size(), 9u);
+  }
+  for (const Trip& t : fleet) {
+    SCOPED_TRACE(t.rec.name);
+    const auto& d = t.rec.truth["driver"];
+    ASSERT_TRUE(d.contains("expected_checks") && d["expected_checks"].is_array());
+    DriverCount& dc = drivers[d["id"].get<std::string>()];
+    dc.archetype = d["archetype"];
+    dc.expected = d["expected_checks"].get<std::vector<std::string>>();
+    ++dc.trips;
+    for (const std::string& id : dc.expected) {
+      const CheckItem* it = find_check(id);
+      ASSERT_NE(it, nullptr) << id << " is no item of the catalogue";
+      EXPECT_TRUE(it->judged) << id;
+      EXPECT_NE(t.status(id), "skipped") << id << " is not evaluated on a generated trip";
+    }
+    std::string fired_list;
+    for (const CheckResult& c : t.a.checks) {
+      if (c.status != CheckStatus::Fired || !c.item->judged) continue;
+      const std::string id = c.item->id;
+      ++dc.fired[id];
+      fired_list += " " + id;
+      if (is_handling(id)) {
+        EXPECT_NE(std::find(dc.expected.begin(), dc.expected.end(), id), dc.expected.end())
+            << id << " fired for " << dc.archetype << ", whose habits do not give it: "
+            << nlohmann::json(c).dump();
+      }
+    }
+    std::printf("%s (%s): fired%s\n", t.rec.name.c_str(), dc.archetype.c_str(),
+                fired_list.empty() ? " nothing judged" : fired_list.c_str());
+    if (dc.expected.empty()) {  // the steady driver keeps the brake-test rule too
+      EXPECT_EQ(t.status("origin_brake_test"), "passed");
+    }
+  }
+  int steady = 0, with_habits = 0;
+  for (const auto& [id, dc] : drivers) {
+    SCOPED_TRACE(id + " " + dc.archetype);
+    const int need = (2 * dc.trips + 2) / 3;  // two thirds, rounded up
+    for (const std::string& item : dc.expected) {
+      const int n = dc.fired.count(item) ? dc.fired.at(item) : 0;
+      std::printf("driver %s (%s): %s on %d of %d trips (need %d)\n", id.c_str(),
+                  dc.archetype.c_str(), item.c_str(), n, dc.trips, need);
+      EXPECT_GE(n, need) << item;
+    }
+    if (dc.expected.empty()) ++steady;
+    else ++with_habits;
+  }
+  EXPECT_GT(steady, 0) << "the fleet has no steady driver";
+  EXPECT_GT(with_habits, 0) << "the fleet has no driver with a habit";
+}
+
+// The items agree with what the truth shows the driver did: a release the
+// truth has below the class's limit fires 货车低速缓解 and none above it + 1
+// does; a re-application the truth has before the recharge time (C→D shorter
+// than the reduction's recharge time, 2 s margin for the record's 1 s clock)
+// fires recharge_incomplete; electric braking at full level fires
+// eb_full_level; no emergency in the truth, no emergency item.
+TEST_F(GeneratedFleetChecks, ItemsAgreeWithTheTruth) {
+  ASSERT_EQ(fleet_.status, 0) << "ltdscore generate failed";
+  int acted = 0;
+  for (const Trip& t : trips()) {
+    SCOPED_TRACE(t.rec.name);
+    const auto& truth = t.rec.truth;
+    const double limit = t.a.train.min_release_speed_kmh;
+    ASSERT_FALSE(std::isnan(limit)) << "a generated train has a release-speed limit";
+    bool low_release = false, early_reapply = false, full_eb = false, any_near = false;
     for (const auto& c : truth["cycles"]) {
+      if (c.contains("exit_release")) continue;
       // 1 km/h margin: the record's release row is written on the 2 km/h speed step.
-      if (c["release_kmh"].is_number() && c["release_kmh"].get<double>() < limit - 1.0)
-        low_release = true;
-      if (c.contains("recharged_before") && c["recharged_before"].is_boolean() &&
-          !c["recharged_before"].get<bool>())
-        early_reapply = true;
+      if (c["release_kmh"].is_number()) {
+        const double v = c["release_kmh"].get<double>();
+        low_release |= v < limit - 1.0;
+        any_near |= v < limit + 1.0;
+      }
+      if (c["release_time_s"].is_number() && c["recharge_needed_s"].is_number())
+        early_reapply |= c["release_time_s"].get<double>() < c["recharge_needed_s"].get<double>() - 2.0;
     }
     for (const auto& op : truth["operations"])
-      if (op["kind"] == "electric_brake" && op.contains("level") && op["level"].is_number() &&
-          op["level"].get<double>() >= 0.985)
+      if (op["kind"] == "electric_brake" && op["level"].is_number() && op["level"].get<double>() >= 0.985)
         full_eb = true;
-    std::printf("%s (%s): release below %.0f %d -> %s, early re-application %d -> %s, full EB %d -> %s\n",
-                name.c_str(), truth["driver"]["archetype"].get<std::string>().c_str(), limit,
-                low_release, status("release_speed_low").c_str(), early_reapply,
-                status("recharge_incomplete").c_str(), full_eb, status("eb_full_level").c_str());
     if (low_release) {
-      EXPECT_EQ(status("release_speed_low"), "fired");
+      EXPECT_EQ(t.status("release_speed_low"), "fired");
+    }
+    if (!any_near) {
+      EXPECT_EQ(t.status("release_speed_low"), "passed");
     }
     if (early_reapply) {
-      EXPECT_EQ(status("recharge_incomplete"), "fired");
+      EXPECT_EQ(t.status("recharge_incomplete"), "fired");
     }
     if (full_eb) {
-      EXPECT_EQ(status("eb_full_level"), "fired");
+      EXPECT_EQ(t.status("eb_full_level"), "fired");
     }
     acted += low_release + early_reapply + full_eb;
-    // Nothing the driver did not do: a release the truth has above the limit + 1
-    // never fires it, and no emergency in the truth means no emergency item.
     bool truth_emergency = false;
     for (const auto& op : truth["operations"]) truth_emergency |= op["kind"] == "emergency";
     if (!truth_emergency) {
-      EXPECT_EQ(status("emergency_application"), "passed");
-      EXPECT_EQ(status("pipe_low_moving"), "passed");
-    }
-    bool any_below = false;
-    for (const auto& c : truth["cycles"])
-      any_below |= c["release_kmh"].is_number() && c["release_kmh"].get<double>() < limit + 1.0;
-    if (!any_below) {
-      EXPECT_EQ(status("release_speed_low"), "passed");
-    }
-    if (truth["driver"]["archetype"].get<std::string>().rfind("steady", 0) == 0) {
-      ++steady;
-      for (const CheckResult& c : a.checks) {
-        if (std::string(c.item->group) != "handling") continue;
-        EXPECT_NE(c.status, CheckStatus::Fired)
-            << c.item->id << " fired for the steady driver: " << nlohmann::json(c).dump();
-      }
-      EXPECT_EQ(status("release_speed_low"), "passed");
-      EXPECT_EQ(status("recharge_incomplete"), "passed");
+      EXPECT_EQ(t.status("emergency_application"), "passed");
+      EXPECT_EQ(t.status("pipe_low_moving"), "passed");
     }
   }
-  EXPECT_GT(steady, 0) << "the fleet has no steady driver";
   EXPECT_GT(acted, 0) << "no habit acted out in the fleet's truth";
 }
 
