@@ -1,4 +1,4 @@
-// `ltdscore serve --db DB [--bind 127.0.0.1] [--port 8080] [--config FILE]`
+// `ltdscore serve --db DB [--bind 127.0.0.1] [--port 8080] [--config FILE] [--checks FILE]`
 #include <nlohmann/json.hpp>
 #include <signal.h>
 
@@ -11,6 +11,7 @@
 #include "service/cli/command.h"
 #include "service/http/context.h"
 #include "service/http/server.h"
+#include "service/store/checks_config.h"
 #include "service/store/sqlite.h"
 #include "service/store/store.h"
 
@@ -23,7 +24,7 @@
 
 namespace {
 struct Opts {
-  std::string db, bind = "127.0.0.1", config, web_root;
+  std::string db, bind = "127.0.0.1", config, web_root, checks;
   int port = 8080;
   int threads = 64;
   bool quiet = false;
@@ -40,6 +41,9 @@ ltd::cli::Command reg{
           ->capture_default_str();
       app.add_option("--config", o->config, "Server config JSON (tokens, limits; docs/api.md)")
           ->check(CLI::ExistingFile);
+      app.add_option("--checks", o->checks,
+                     "Checks config the API's rescore analyses with, as score --checks "
+                     "(docs/checks.md); overrides the config's \"checks\"");
       app.add_option("--web-root", o->web_root,
                      "Dashboard folder (default: web_static/); must lie in web_static/ unless "
                      "--allow-web-root-outside-static (everything below it is served to anyone)");
@@ -89,6 +93,17 @@ ltd::cli::Command reg{
           } catch (const std::invalid_argument& e) {
             std::cerr << "ltdscore serve: " << o->config << ": " << e.what() << "\n";
             return ltd::cli::kExitFailure;
+          }
+        }
+        // The depot's checks config: the rescore then analyses as `score --checks`
+        // with the same file does (one parameter hash). Refused like score refuses it.
+        if (const std::string checks = !o->checks.empty() ? o->checks : ctx.config.checks;
+            !checks.empty()) {
+          try {
+            ltd::store::load_checks_config(checks, ctx.check_rules, ctx.check_options);
+          } catch (const ltd::store::ChecksConfigError& e) {
+            std::cerr << "ltdscore serve: error: " << e.what() << "\n";
+            return ltd::cli::kExitUsage;
           }
         }
         // The web root (config web_root, or --web-root over it) must lie in the

@@ -64,13 +64,17 @@ void register_write_routes(Router& r, const ApiContext& ctx) {
            if (state->worker.joinable()) state->worker.join();
            state->running = true;
            const std::string db = c->db_path, version = c->version;
-           state->worker = std::thread([state, db, version] {
+           const analysis::RuleOptions rules = c->check_rules;
+           const analysis::CheckOptions checks = c->check_options;
+           state->worker = std::thread([state, db, version, rules, checks] {
              json summary;
              try {
                store::Store st(db, store::Store::Mode::kMustExist);
                store::BatchOptions opts;
                opts.jobs = 1;  // the server keeps a core for requests
                opts.engine_version = version;
+               opts.analysis.rules = rules;  // the checks config, as score --checks
+               opts.analysis.checks = checks;
                auto s = store::run_batch(st, opts);
                summary = {{"status", "complete"}, {"run_id", s.run_id ? json(*s.run_id) : json()},
                           {"trips_done", s.trips_done}, {"trips_failed", s.trips_failed},

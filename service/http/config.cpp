@@ -57,7 +57,7 @@ ServerConfig ServerConfig::from_json(const nlohmann::json& j) {
   only_known_keys(j,
                   {"max_body_bytes", "max_page_size", "max_points", "anonymous_role", "tokens",
                    "web_root", "allow_web_root_outside_static", "header_timeout_s",
-                   "body_timeout_s", "request_timeout_s", "max_connections_per_client"},
+                   "body_timeout_s", "request_timeout_s", "max_connections_per_client", "checks"},
                   "config");
   ServerConfig c;
   auto positive = [&](const char* key, auto& out, long long max) {
@@ -80,6 +80,7 @@ ServerConfig ServerConfig::from_json(const nlohmann::json& j) {
     c.anonymous_role =
         parse_role(string_at(j, "anonymous_role", "config", ""), "config.anonymous_role");
   c.web_root = string_at(j, "web_root", "config", "");
+  c.checks = string_at(j, "checks", "config", "");
   if (j.contains("allow_web_root_outside_static")) {
     if (!j["allow_web_root_outside_static"].is_boolean())
       throw std::invalid_argument("config.allow_web_root_outside_static: must be true or false");

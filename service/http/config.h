@@ -39,6 +39,11 @@ struct ServerConfig {
   int body_timeout_s = 60;
   int request_timeout_s = 120;
   int max_connections_per_client = 16;
+  // The depot's checks config file (docs/checks.md "Checks config"), relative
+  // to the working directory; "" = the list's defaults. `serve --checks`
+  // overrides it. The API's rescore analyses with it, so its parameter hash
+  // is that of `score --checks` with the same file.
+  std::string checks;
 
   // Strict: unknown keys, wrong types and a token given twice are refused,
   // naming the key. Throws std::invalid_argument.

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/analysis/checks.h"
 #include "service/http/api.h"
 #include "service/http/config.h"
 #include "service/store/sqlite.h"
@@ -64,6 +65,10 @@ struct ApiContext {
   std::string db_path;
   ServerConfig config;
   std::string version;
+  // The checks config the API's rescore analyses with (serve --checks or the
+  // config's "checks"; defaults without one), as `score --checks` does.
+  analysis::RuleOptions check_rules;
+  analysis::CheckOptions check_options;
   std::shared_ptr<GenerationWatch> generations = std::make_shared<GenerationWatch>();
 
   // Read-only connection owned by the calling thread (opened on first use).

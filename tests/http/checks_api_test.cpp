@@ -4,10 +4,18 @@
 // CSV and .xlsx exports (the workbook read back with unzip and its XML checked).
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <httplib.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <set>
+#include <thread>
 
 #include "engine/analysis/checks.h"
 #include "service/http/checks_export.h"
@@ -270,6 +278,135 @@ TEST(ChecksConfig, StrictAndDocumented) {
     EXPECT_NE(doc.find(std::string("`") + n.name + "`"), std::string::npos) << n.name;
   for (const auto& i : analysis::check_catalogue())
     EXPECT_NE(doc.find(std::string("`") + i.id + "`"), std::string::npos) << i.id;
+}
+
+// `ltdscore serve` as a child process on a free loopback port (anonymous
+// analyst, the given extra arguments); stopped with SIGTERM at the end.
+class ServeProcess {
+ public:
+  ServeProcess(const std::string& db, const fs::path& dir, const std::vector<std::string>& extra,
+               const json& config) {
+    const fs::path cfg = dir / ("serve_" + std::to_string(++n_) + ".json");
+    std::ofstream(cfg) << json(config).dump();
+    log_ = dir / ("serve_" + std::to_string(n_) + ".log");
+    std::vector<std::string> args = {LTDSCORE_BIN, "serve", "--db", db, "--port", "0",
+                                     "--quiet", "--config", cfg.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    // "serving http://127.0.0.1:PORT/" once bound.
+    for (int i = 0; i < 200 && port_ == 0; ++i) {
+      const std::string out = read_file(log_);
+      const auto at = out.find("serving http://127.0.0.1:");
+      if (at != std::string::npos) port_ = std::atoi(out.c_str() + at + 25);
+      if (port_ == 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  ~ServeProcess() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      int st = 0;
+      ::waitpid(pid_, &st, 0);
+    }
+  }
+  int port() const { return port_; }
+  std::string log() const { return read_file(log_); }
+  // POST /api/v1/rescore, then the batch's summary once it is idle again.
+  json rescore() const {
+    httplib::Client c("127.0.0.1", port_);
+    c.set_read_timeout(60, 0);
+    auto r = c.Post("/api/v1/rescore", "", "application/json");
+    if (!r || r->status != 202) {
+      ADD_FAILURE() << "rescore not started: " << (r ? r->body : std::string("no answer"));
+      return {};
+    }
+    for (int i = 0; i < 1200; ++i) {
+      auto g = c.Get("/api/v1/rescore");
+      if (g && g->status == 200) {
+        const json j = json::parse(g->body);
+        if (j["status"] == "idle" && !j["last"].is_null()) return j["last"];
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    ADD_FAILURE() << "rescore did not finish";
+    return {};
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int port_ = 0;
+  fs::path log_;
+  static inline int n_ = 0;
+};
+
+// A depot's checks config given to `score --checks` and to `serve` (the
+// --checks option, or the config's "checks") gives the API's rescore the same
+// parameter hash and the same statuses: a store scored without it and then
+// rescored through the API equals one scored with it, and a further rescore
+// with the config's key finds every trip current (nothing to do).
+TEST(ChecksConfig, ServeRescoreUsesTheChecksConfigOfScore) {
+  TempDir dir;
+  const std::string a = (dir.path() / "a.db").string(), b = (dir.path() / "b.db").string();
+  for (const std::string& db : {a, b}) {
+    store::Store s(db);
+    ingest_fixtures(s, 1);
+  }
+  const fs::path f = dir.path() / "depot.json";
+  std::ofstream(f) << R"({"comment": "depot X", "thresholds": {"origin_test_reduction_kpa": 900}})";
+  const std::string bin = LTDSCORE_BIN;
+  ASSERT_EQ(std::system((bin + " score --quiet --db " + a + " --checks " + f.string() + " > /dev/null").c_str()), 0);
+  ASSERT_EQ(std::system((bin + " score --quiet --db " + b + " > /dev/null").c_str()), 0);
+  auto hash = [](const std::string& db) {
+    store::Connection c(db, /*read_only=*/true);
+    return rows(c, "SELECT parameter_hash FROM current_parameter_hash");
+  };
+  auto statuses = [](const std::string& db) {
+    store::Connection c(db, /*read_only=*/true);
+    return rows(c, "SELECT trip_id || ' ' || check_id || ' ' || status || ' ' || hits "
+                   "FROM current_check_results ORDER BY trip_id, check_id");
+  };
+  const auto without = hash(b);
+  ASSERT_EQ(without.size(), 1u);
+  ASSERT_NE(hash(a), without) << "the checks config does not change the parameter hash";
+  const auto fired_a = statuses(a);
+  ASSERT_NE(fired_a, statuses(b)) << "the config changes no status (a test that cannot fail)";
+
+  const json analyst = {{"anonymous_role", "analyst"}};
+  {
+    ServeProcess srv(b, dir.path(), {"--checks", f.string()}, analyst);
+    ASSERT_GT(srv.port(), 0) << srv.log();
+    const json last = srv.rescore();
+    EXPECT_EQ(last["status"], "complete") << last.dump();
+    EXPECT_GT(last["trips_done"].get<int>(), 0) << last.dump();
+  }
+  EXPECT_EQ(hash(b), hash(a));
+  EXPECT_EQ(statuses(b), fired_a);
+  {
+    json cfg = analyst;
+    cfg["checks"] = f.string();
+    ServeProcess srv(b, dir.path(), {}, cfg);
+    ASSERT_GT(srv.port(), 0) << srv.log();
+    const json last = srv.rescore();
+    EXPECT_EQ(last["status"], "complete") << last.dump();
+    EXPECT_EQ(last["trips_done"], 0) << "the config's checks gave another hash: " << last.dump();
+  }
+  // A bad file is refused at start, naming it (as score refuses it).
+  const fs::path bad = dir.path() / "bad.json";
+  std::ofstream(bad) << R"({"thresholds": {"no_such": 1}})";
+  const std::string out = run(bin + " serve --db " + b + " --port 0 --checks " + bad.string() +
+                              " 2>&1; echo rc=$?");
+  EXPECT_NE(out.find("bad.json"), std::string::npos) << out;
+  EXPECT_NE(out.find("thresholds.no_such"), std::string::npos) << out;
+  EXPECT_NE(out.find("rc=2"), std::string::npos) << out;
 }
 
 }  // namespace
