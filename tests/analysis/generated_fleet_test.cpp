@@ -346,8 +346,16 @@ TEST(GeneratedFleetChecksList, HandlingItemsAreTheCataloguesJudgedHandlingItems)
 // 26–32 km/h), the early re-applier's only when a cycle regains v_B within the
 // 65 s a 50 kPa reduction needs (on the 21-trip demo fleet: 7 of 7 and 6 of 7
 // trips). One trip in three may miss its draw; a habit that no longer
-// produces its item fails on two.
-TEST_F(GeneratedFleetChecks, HabitsFireTheirItemsAndNothingElse) {
+// produces its item fails on two (on an external fleet N is per driver, so
+// give each driver 3 trips or more).
+//
+// The items agree with what the truth shows the driver did: a release the
+// truth has below the class's limit fires 货车低速缓解 and none above it + 1
+// does; a re-application the truth has before the recharge time (C→D shorter
+// than the reduction's recharge time, 2 s margin for the record's 1 s clock)
+// fires recharge_incomplete; electric braking at full level fires
+// eb_full_level; no emergency in the truth, no emergency item.
+TEST_F(GeneratedFleetChecks, HabitsFireTheirItemsAndAgreeWithTheTruth) {
   ASSERT_EQ(fleet_.status, 0) << "ltdscore generate failed";
   struct DriverCount {
     std::string archetype;
@@ -407,18 +415,12 @@ TEST_F(GeneratedFleetChecks, HabitsFireTheirItemsAndNothingElse) {
   }
   EXPECT_GT(steady, 0) << "the fleet has no steady driver";
   EXPECT_GT(with_habits, 0) << "the fleet has no driver with a habit";
-}
 
-// The items agree with what the truth shows the driver did: a release the
-// truth has below the class's limit fires 货车低速缓解 and none above it + 1
-// does; a re-application the truth has before the recharge time (C→D shorter
-// than the reduction's recharge time, 2 s margin for the record's 1 s clock)
-// fires recharge_incomplete; electric braking at full level fires
-// eb_full_level; no emergency in the truth, no emergency item.
-TEST_F(GeneratedFleetChecks, ItemsAgreeWithTheTruth) {
-  ASSERT_EQ(fleet_.status, 0) << "ltdscore generate failed";
+  // The items agree with what the truth shows the driver did (one test with
+  // the above: ctest runs each test in a process of its own, which would
+  // generate the fleet again).
   int acted = 0;
-  for (const Trip& t : trips()) {
+  for (const Trip& t : fleet) {
     SCOPED_TRACE(t.rec.name);
     const auto& truth = t.rec.truth;
     const double limit = t.a.train.min_release_speed_kmh;
