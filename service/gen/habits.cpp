@@ -98,9 +98,10 @@ struct Band {
 };
 constexpr Band kBands[] = {
     {38.0, 47.0, 1.05, 1.4, 0.95},  // steady
-    // high release, full EB, re-applies early: a variant releasing at 52
-    // km/h had cycles of 75-120 s, none short of the 65 s recharge.
-    {54.0, 58.0, 0.60, 0.80, 1.0},
+    // high release, full EB, re-applies early: the release time falls ~12 s
+    // per km/h of release speed; variants at 52 and 54 km/h had cycles of
+    // 66-120 s, none short of the 65 s recharge (B at 55: 46-66 s).
+    {55.5, 58.0, 0.60, 0.80, 1.0},
     {27.5, 31.0, 0.90, 1.3, 0.95},  // low release
 };
 }  // namespace
