@@ -41,7 +41,8 @@ struct DriverHabits {
   double stop_hold_reduction_kpa = 100.0;
   // The check-list items (docs/checks.md ids) these habits make fire, the one
   // place the generator states it (docs/generator.md "Habits and the check
-  // list"); tests/analysis/generated_checks_test.cpp holds the fleet to it.
+  // list"); GeneratedFleetChecks (tests/analysis/generated_fleet_test.cpp)
+  // holds the fleet to it.
   std::vector<std::string> expected_checks;
 
   nlohmann::ordered_json to_json() const;
