@@ -255,7 +255,7 @@ TEST_F(GenerateFleet, TruthShowsTheDriversHabits) {
   };
   const double early = mean("early_low_release"), steady = mean("steady"),
                high = mean("high_release_heavy_eb");
-  // One trip per driver here: the configured means are 34 / 42.5 / 53.5 km/h.
+  // One trip per driver here: the configured means are 29 / 42.5 / 55 km/h.
   EXPECT_LT(early + 10.0, high);
   EXPECT_LT(early, steady);
   EXPECT_LT(steady, high);
