@@ -426,13 +426,14 @@ TEST_F(LineInfer, WindowEquationsHoldOnTheGeneratingLine) {
 
 // Accuracy against the number of trips (docs/line-infer.md table): 1, 2, 4,
 // 8, 16 trips of line A; 16 must be no worse than 4.
-// From 4 trips on the error is flat (4: 0.805, 8: 0.79, 16: 0.807 permille
-// RMS): what is left is where the 2.5 km train blurs short sections, which
+// From 4 trips on the error is nearly flat (4 / 8 / 16 trips: 0.91 / 0.76 /
+// 0.78 permille RMS; with the generator's earlier habits 0.805 / 0.79 /
+// 0.807): what is left is where the 2.5 km train blurs short sections, which
 // more trips of the same train cannot resolve. "No worse" is therefore read
 // to a stated resolution: 16 trips may not be more than 0.02 permille RMS
-// above 4 trips -- one fiftieth of the 1 permille must-hold bound, and below
-// the 8-vs-16 spread of two equally good fits (0.017). Averaging must still
-// pay where it can: 4 trips are at least 10 % better than 1 (1.09 -> 0.80).
+// above 4 trips -- one fiftieth of the 1 permille must-hold bound, about the
+// 8-vs-16 spread of two equally good fits. Averaging must still pay where it
+// can: 4 trips at least 10 % better than 1 (1.15 -> 0.91).
 TEST_F(LineInfer, AccuracyGrowsWithTrips) {
   ASSERT_TRUE(ok_) << "ltdscore generate failed";
   const Fleet& f = fleet("a");
