@@ -262,7 +262,21 @@ try {
     await page.waitForFunction((f) => document.querySelector('table.trips tbody tr a')?.textContent !== f, first, { timeout: TIMEOUT });
     check(true, 'overview: next page of trips loads');
   }
-  const driverId = process.env.LTD_DRIVER_ID || ov.drivers[0];
+  // The driver page is opened for a driver with fired check items when the
+  // store has one (the generator's steady driver rightly fires none: its page
+  // then only says so, which the fixtures' first driver shows).
+  let firedDriver = null;
+  if (!FIXTURES) {
+    firedDriver = await page.evaluate(async () => {
+      const r = await fetch('api/v1/checks');
+      if (!r.ok) return null;
+      const j = await r.json();
+      const hits = {};
+      for (const it of j.items || []) for (const [d, c] of Object.entries(it.by_driver || {})) hits[d] = (hits[d] || 0) + (c.hits || 0);
+      return Object.keys(hits).filter((d) => hits[d] > 0).sort()[0] || null;
+    });
+  }
+  const driverId = process.env.LTD_DRIVER_ID || (firedDriver && ov.drivers.includes(firedDriver) ? firedDriver : ov.drivers[0]);
   await page.selectOption('form.filters select[name="driver"]', driverId);
   await page.click('form.filters button[type="submit"]');
   await page.waitForFunction((id) => {
