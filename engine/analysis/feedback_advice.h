@@ -50,15 +50,17 @@ struct SceneStats {
 // there is a recommendation), then one per threshold crossed (release speed vs the
 // best trip, release speed vs the minimum, EB around the release, initial
 // reduction, release-to-next), else — when none is crossed and the driver has a
-// release speed — one sentence saying his key points are on a par.
-std::vector<std::string> scene_advice(const SceneStats& s);
+// release speed — one sentence saying his key points are on a par. `lang` "en"
+// (the default) or "zh": the same sentences, numbers and thresholds in Chinese.
+std::vector<std::string> scene_advice(const SceneStats& s, const std::string& lang = "en");
 
 // "On S, the optimised manipulation for C trains: brake at 67 km/h instead of
 // 70 km/h, ...": each recommended value, quoted "instead of" the driver's median
-// when they differ by at least the kRecommend* thresholds.
+// when they differ by at least the kRecommend* thresholds. lang "zh": "在S，C列车的
+// 优化操纵：67 km/h 时制动（您为 70 km/h），…。"
 std::string recommendation_advice(const std::string& scene_id, const std::string& train_class,
                                   const KeyPointValues& recommended,
-                                  const KeyPointValues& driver);
+                                  const KeyPointValues& driver, const std::string& lang = "en");
 
 // A check-list item in the advice: its name and rule in the feedback's language,
 // how often, and the trips (the first five listed).

@@ -420,7 +420,7 @@ json feedback(store::Connection& db, const std::string& driver_id, const std::st
                       {"key_points", kps},
                       {"indicators", ind},
                       {"recommendation", rec_run ? recommendation_json(*rec_run) : json(nullptr)}});
-    for (std::string& a : analysis::scene_advice({scene_id, train_class, my, best_kp, rec}))
+    for (std::string& a : analysis::scene_advice({scene_id, train_class, my, best_kp, rec}, lang))
       advice.push_back(std::move(a));
   }
   out["scenes"] = scenes;

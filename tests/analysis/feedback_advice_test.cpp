@@ -14,13 +14,11 @@ namespace {
 
 // A driver on a par with the best trip on everything: no threshold crossed.
 SceneStats on_par() {
-  SceneStats s;
-  s.scene_id = "S";
-  s.train_class = "21000t";
-  s.driver = {{"v_B", 70},        {"v_C", 45},     {"reduction", 50},       {"N_BC1", 0.5},
-              {"N_C1C2", 0.5},    {"N_C2D", 0.5},  {"release_to_next", 60}};
-  s.cohort_best = s.driver;
-  return s;
+  // Constructed, not assigned: GCC 12 warns (-Wrestrict, a false positive) on
+  // assigning a literal to the string member once this is inlined.
+  const KeyPointValues kp = {{"v_B", 70},     {"v_C", 45},    {"reduction", 50},      {"N_BC1", 0.5},
+                             {"N_C1C2", 0.5}, {"N_C2D", 0.5}, {"release_to_next", 60}};
+  return SceneStats{std::string("S"), std::string("21000t"), kp, kp, {}};
 }
 
 // How many of the lines contain `part`.
@@ -230,6 +228,66 @@ TEST(FeedbackAdvice, TopViolationAndFiredItemSentencesInBothLanguages) {
             "常见项点：货车低速缓解（4次，趟次 12、15、16、17、18等）。货车不得低于15km/h缓解。");
   EXPECT_EQ(top_violation_advice(zh, "zh"),
             "扣分最多的项点：货车低速缓解（4次，趟次 12、15、16、17、18等）。货车不得低于15km/h缓解。");
+}
+
+// The Chinese scene advice: the same thresholds give the same lines (each edge
+// of the English tests, in both languages), with the numbers in the sentences.
+TEST(FeedbackAdvice, ChineseSceneAdviceHasTheSameLinesAtEveryEdge) {
+  struct Case {
+    const char* what;
+    void (*set)(SceneStats&);
+  };
+  const Case cases[] = {
+      {"on par", [](SceneStats&) {}},
+      {"gap at 3 km/h", [](SceneStats& s) { s.cohort_best["v_C"] = 48; }},
+      {"gap below 3", [](SceneStats& s) { s.cohort_best["v_C"] = 47.99; }},
+      {"release at 29.99", [](SceneStats& s) { s.driver["v_C"] = s.cohort_best["v_C"] = 29.98; }},
+      {"release at 30", [](SceneStats& s) { s.driver["v_C"] = s.cohort_best["v_C"] = 30; }},
+      {"EB 10 points above", [](SceneStats& s) { s.driver["N_C1C2"] = 0.6; }},
+      {"EB below 10 points", [](SceneStats& s) { s.driver["N_C1C2"] = 0.5999; }},
+      {"reduction 70.01", [](SceneStats& s) { s.driver["reduction"] = 70.01; }},
+      {"reduction 70", [](SceneStats& s) { s.driver["reduction"] = 70; }},
+      {"release-to-next 20 s", [](SceneStats& s) { s.driver["release_to_next"] = 40; }},
+      {"release-to-next 19.99 s", [](SceneStats& s) { s.driver["release_to_next"] = 40.01; }},
+      {"recommended",
+       [](SceneStats& s) { s.recommended = {{"v_B", 68}, {"v_C", 47}, {"N_C1C2", 0.4}}; }},
+  };
+  for (const Case& c : cases) {
+    SceneStats s = on_par();
+    c.set(s);
+    const auto en = scene_advice(s, "en"), zh = scene_advice(s, "zh");
+    EXPECT_EQ(en, scene_advice(s)) << c.what << ": English is the default";
+    ASSERT_EQ(zh.size(), en.size()) << c.what;
+    for (const std::string& l : zh) {
+      EXPECT_EQ(l.rfind("在S，", 0), 0u) << c.what << ": " << l;
+      EXPECT_EQ(l.find("On S"), std::string::npos) << c.what << ": " << l;
+    }
+  }
+  SceneStats s = on_par();
+  s.driver["v_C"] = 25;
+  s.driver["N_C1C2"] = 0.9;
+  s.driver["reduction"] = 90;
+  s.driver["release_to_next"] = 10;
+  const auto zh = scene_advice(s, "zh");
+  ASSERT_EQ(zh.size(), 5u);
+  EXPECT_EQ(zh[0], "在S，请在约 45 km/h 时缓解（您为 25 km/h）：缓解速度高一些，才有时间再充风，列车也保持拉伸。");
+  EXPECT_EQ(zh[1], "在S，您的缓解速度中位数 25 km/h，低于重载货车 30 km/h 的最低缓解速度。");
+  EXPECT_EQ(zh[2], "在S，缓解前后电制动请保持约 50 %（您为 90 %）。");
+  EXPECT_EQ(zh[3], "在S，您的初次减压量中位数为 90 kPa，初次减压以 50 kPa 为宜。");
+  EXPECT_EQ(zh[4], "在S，缓解后请等待更久再进行下一次制动（最佳趟次 60 s，您 10 s），使副风缸充满风。");
+  EXPECT_EQ(scene_advice(on_par(), "zh")[0],
+            "在S，您的关键操纵点与同组最佳趟次相当：缓解速度中位数 45 km/h（最佳趟次 45 km/h），"
+            "缓解前后电制动 50 %（最佳趟次 50 %）。请保持。");
+  const KeyPointValues my = {{"v_B", 70}, {"v_C", 45}, {"reduction", 50}, {"N_BC1", 0.5},
+                             {"N_C1C2", 0.25}};
+  const KeyPointValues rec = {{"v_B", 68}, {"v_C", 47}, {"reduction", 60}, {"N_BC1", 0.55},
+                              {"N_C1C2", 0.4}};
+  EXPECT_EQ(recommendation_advice("S", "21000t", rec, my, "zh"),
+            "在S，21000t列车的优化操纵：68 km/h 时制动（您为 70 km/h），47 km/h 时缓解（您为 45 "
+            "km/h），减压 60 kPa（您为 50 kPa）；电制动保持制动期间约 55 %（您为 50 %）、缓解前后约 "
+            "40 %（您为 25 %）。");
+  EXPECT_EQ(recommendation_advice("S", "21000t", {{"v_C", 45}}, my, "zh"),
+            "在S，您的操纵已接近21000t列车的优化操纵：45 km/h 时缓解。");
 }
 
 TEST(FeedbackAdvice, NumbersAreRoundedToHundredthsThenPrinted) {

@@ -239,6 +239,14 @@ TEST(ChecksApi, FeedbackNamesItemsInTheChosenLanguage) {
         EXPECT_EQ(text.find(c.id), std::string::npos) << "advice names the id " << c.id << ": " << text;
     }
     EXPECT_TRUE(named) << fb["advice"].dump();
+    // Every sentence in the chosen language: none of the English openings in zh.
+    if (lang == "zh") {
+      for (const json& a : fb["advice"]) {
+        for (const char* en : {"On ", "Most costly", "Frequent item"}) {
+          EXPECT_NE(a.get<std::string>().rfind(en, 0), 0u) << a;
+        }
+      }
+    }
   }
   EXPECT_EQ(s.get("/api/v1/drivers/2034/feedback", {{"lang", "fr"}}).status, 400);
 }
