@@ -9,6 +9,4 @@ foreach(f IN LISTS benches)
                              LTD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endforeach()
 # The optimiser bench also needs the optimiser.
-if(TARGET optimize_bench)
-  target_link_libraries(optimize_bench PRIVATE ltd_optimize)
-endif()
+target_link_libraries(optimize_bench PRIVATE ltd_optimize)

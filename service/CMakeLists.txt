@@ -17,12 +17,10 @@ target_link_libraries(ltd_ingest_pipeline PUBLIC ltd_ingest ltd_store ltd_util)
 # ltd_http: the HTTP server, alone in its own library so httplib.h is compiled
 # in as few translation units as possible.
 file(GLOB LTD_HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/*.cpp)
-if(LTD_HTTP_SOURCES)
-  add_library(ltd_http STATIC ${LTD_HTTP_SOURCES})
-  target_include_directories(ltd_http PUBLIC ${CMAKE_SOURCE_DIR})
-  target_link_libraries(ltd_http PUBLIC ltd_ingest_pipeline ltd_store ltd_engine ltd_embedded PRIVATE PkgConfig::HTTPLIB
-                        PkgConfig::XLSXWRITER)
-endif()
+add_library(ltd_http STATIC ${LTD_HTTP_SOURCES})
+target_include_directories(ltd_http PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(ltd_http PUBLIC ltd_ingest_pipeline ltd_store ltd_engine ltd_embedded PRIVATE PkgConfig::HTTPLIB
+                      PkgConfig::XLSXWRITER)
 
 # ltd_gen: the synthetic-fleet generator (driver model, LKJ recording model) behind
 # `ltdscore generate` (docs/generator.md). Linked into ltdscore and ltd_service_tests.
@@ -37,10 +35,7 @@ target_link_libraries(ltd_gen PUBLIC ltd_store ltd_engine ltd_embedded nlohmann_
 file(GLOB LTD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(ltdscore ${LTD_CLI_SOURCES})
 set_target_properties(ltdscore PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-target_link_libraries(ltdscore PRIVATE ltd_ingest_pipeline ltd_ingest ltd_store ltd_engine ltd_gen ltd_optimize CLI11::CLI11
-                      Threads::Threads)
-if(TARGET ltd_http)
-  target_link_libraries(ltdscore PRIVATE ltd_http)
-endif()
+target_link_libraries(ltdscore PRIVATE ltd_ingest_pipeline ltd_ingest ltd_store ltd_engine ltd_gen ltd_optimize
+                      ltd_http CLI11::CLI11 Threads::Threads)
 target_compile_definitions(ltdscore PRIVATE LTD_VERSION="${PROJECT_VERSION}"
   LTD_WEB_STATIC_DIR="${CMAKE_SOURCE_DIR}/web_static")

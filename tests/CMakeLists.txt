@@ -40,9 +40,7 @@ add_test(NAME e2e_store_setup
 set_tests_properties(e2e_store_setup PROPERTIES FIXTURES_SETUP e2e_store TIMEOUT 1200)
 ltd_test_suite(ltd_e2e_tests e2e ltd_http ltd_ingest_pipeline ltd_ingest ltd_store ltd_engine PkgConfig::HTTPLIB
                PROPERTIES FIXTURES_REQUIRED e2e_store)
-if(TARGET ltd_e2e_tests)
-  target_compile_definitions(ltd_e2e_tests PRIVATE LTD_E2E_DIR_DEFAULT="${LTD_E2E_DIR}")
-endif()
+target_compile_definitions(ltd_e2e_tests PRIVATE LTD_E2E_DIR_DEFAULT="${LTD_E2E_DIR}")
 
 # Dashboard in headless Chromium against `ltdscore serve` on (a copy of) the
 # e2e store. Exit 77 = skipped: no node, chromium or web_static/node_modules.
