@@ -1,6 +1,7 @@
 #pragma once
 // One worker pool for the loops that run independent items on several threads
-// (the optimiser's fitness evaluations, the nightly batch's trip analyses).
+// (the optimiser's fitness evaluations, the nightly batch's trip analyses, the
+// generator's trips).
 #include <algorithm>
 #include <atomic>
 #include <cstddef>

@@ -11,6 +11,7 @@
 #include "embedded.h"
 #include "engine/catalogue.h"
 #include "service/store/lines.h"
+#include "util/parallel_for.h"
 
 namespace ltd::gen {
 
@@ -80,49 +81,36 @@ FleetSummary generate_fleet(const FleetOptions& options, const std::filesystem::
 
   FleetSummary summary;
   summary.trips.resize(static_cast<std::size_t>(options.trips));
-  std::atomic<int> next{0}, done{0};
+  std::atomic<int> done{0};
   std::mutex mu;
-  std::exception_ptr error;
-  auto worker = [&]() {
-    for (;;) {
-      const int i = next.fetch_add(1);
-      if (i >= options.trips) return;
-      try {
-        TripSpec spec;
-        spec.index = i;
-        spec.driver_trip = i / options.drivers + 1;
-        spec.fleet_seed = options.seed;
-        spec.driver = drivers[static_cast<std::size_t>(i % options.drivers)];
-        spec.formation = options.formation;
-        spec.line_name = def.name;
-        spec.route_id = def.routes.empty() ? "1" : def.routes.front();
-        spec.format = options.format;
-        spec.dt_s = options.dt_s;
-        spec.integrator = options.integrator;
-        TripResult r = run_trip(spec, route, line, catalogue);
-        write_file(out_dir / r.file_name, r.record);
-        write_file(out_dir / r.truth_name, r.truth);
-        r.record.clear();
-        r.truth.clear();
-        summary.trips[static_cast<std::size_t>(i)] = std::move(r);
-        const int d = done.fetch_add(1) + 1;
-        std::lock_guard<std::mutex> lock(mu);
-        if (progress) progress(d, options.trips);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next.store(options.trips);
-        return;
-      }
-    }
-  };
-  int n = options.threads > 0 ? options.threads
-                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  n = std::min(n, options.trips);
-  std::vector<std::thread> pool;
-  for (int k = 0; k < n; ++k) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  const int threads = options.threads > 0
+                          ? options.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // The first failure stops the claiming and is rethrown once all workers stop.
+  util::parallel_for(static_cast<std::size_t>(options.trips), static_cast<std::size_t>(threads),
+                     [&](std::size_t k, std::size_t) {
+                       const int i = static_cast<int>(k);
+                       TripSpec spec;
+                       spec.index = i;
+                       spec.driver_trip = i / options.drivers + 1;
+                       spec.fleet_seed = options.seed;
+                       spec.driver = drivers[static_cast<std::size_t>(i % options.drivers)];
+                       spec.formation = options.formation;
+                       spec.line_name = def.name;
+                       spec.route_id = def.routes.empty() ? "1" : def.routes.front();
+                       spec.format = options.format;
+                       spec.dt_s = options.dt_s;
+                       spec.integrator = options.integrator;
+                       TripResult r = run_trip(spec, route, line, catalogue);
+                       write_file(out_dir / r.file_name, r.record);
+                       write_file(out_dir / r.truth_name, r.truth);
+                       r.record.clear();
+                       r.truth.clear();
+                       summary.trips[k] = std::move(r);
+                       const int d = done.fetch_add(1) + 1;
+                       std::lock_guard<std::mutex> lock(mu);
+                       if (progress) progress(d, options.trips);
+                     });
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;
 }

@@ -10,11 +10,14 @@
 #include <utility>
 #include <vector>
 
+#include "engine/analysis/trip_record.h"
 #include "service/gen/route.h"
 
 namespace ltd::gen {
 
-enum class HandleMode { kIdle, kTraction, kBrake };
+// The handle's mode as the record types have it (one enum for parser, analysis
+// and generator); handle_text() below writes it as the device does.
+using analysis::HandleMode;
 
 // The train as the device sees it at one instant.
 struct DeviceSample {
@@ -22,7 +25,7 @@ struct DeviceSample {
   double pos_m = 0;  // true head position
   double speed_kmh = 0;
   double pipe_kpa = 600, eq_kpa = 600, cylinder_kpa = 0;
-  HandleMode mode = HandleMode::kIdle;
+  HandleMode mode = HandleMode::Idle;
   double level = 0;  // 0–1
   double head_force_n = 0;
   std::string cab_signal = "绿灯";

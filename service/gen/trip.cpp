@@ -186,7 +186,7 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
   rp.cylinder_step_kpa = var.cylinder_step_kpa;
   rp.route_id = spec.route_id;
 
-  HandleMode mode = HandleMode::kIdle;
+  HandleMode mode = HandleMode::Idle;
   double level = 0;
   auto cab_signal = [&](double pos) -> std::string {
     const int red = driver.red_signal();
@@ -245,19 +245,19 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
     switch (c.kind) {
       case Command::Kind::kTraction:
         plant->set_traction_level(c.value);
-        mode = HandleMode::kTraction;
+        mode = HandleMode::Traction;
         level = c.value;
         op["level"] = c.value;
         break;
       case Command::Kind::kElectricBrake:
         plant->set_electric_brake_level(c.value);
-        mode = HandleMode::kBrake;
+        mode = HandleMode::Brake;
         level = c.value;
         op["level"] = c.value;
         break;
       case Command::Kind::kIdle:
         plant->set_traction_level(0.0);
-        mode = HandleMode::kIdle;
+        mode = HandleMode::Idle;
         level = 0;
         break;
       case Command::Kind::kService: {
@@ -331,7 +331,7 @@ TripResult run_trip(const TripSpec& spec, const Route& route, const engine::Line
                open_cycle.contains("B") && !open_cycle.contains("C")) {
       open_cycle["final_reduction_kpa"] = c.value;
     }
-    if (mode == HandleMode::kBrake) eb_level_now = level;
+    if (mode == HandleMode::Brake) eb_level_now = level;
     else eb_level_now = 0;
     ops.push_back(std::move(op));
   };
