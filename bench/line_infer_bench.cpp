@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "engine/analysis/line_infer.h"
+#include "engine/analysis/train_class.h"
 #include "engine/catalogue.h"
 #include "engine/consist.h"
 #include "ingest/lkj_parser.h"
@@ -68,15 +69,9 @@ int main(int argc, char** argv) {
     ingest::ParseOptions po;
     po.file_name = f.filename().string();
     parsed.push_back(ingest::parse_lkj(ss.str(), po));
-    const auto& h = parsed.back().header;
-    engine::HeaderFacts hf;
-    hf.gross_t = h.gross_t.value_or(0.0);
-    hf.cars = h.cars.value_or(0);
-    hf.length_units = h.length_units.value_or(0.0);
-    hf.payload_t = h.payload_t.value_or(0.0);
-    hf.loco_type = h.loco_type.value_or("");
     trains.push_back(std::make_unique<engine::TrainSetup>());
-    trains.back()->consist = engine::equivalent_consist(hf, engine::Catalogue::builtin());
+    trains.back()->consist = engine::equivalent_consist(
+        analysis::header_facts(parsed.back().header), engine::Catalogue::builtin());
   }
   std::vector<analysis::InferTrip> in;
   std::size_t rows = 0;

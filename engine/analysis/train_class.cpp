@@ -118,4 +118,14 @@ void to_json(nlohmann::json& j, const TrainClass& t) {
        {"min_release_speed_kmh", t.min_release_speed_kmh}};
 }
 
+engine::HeaderFacts header_facts(const TripHeader& h) {
+  engine::HeaderFacts f;
+  f.gross_t = h.gross_t.value_or(0.0);
+  f.cars = h.cars.value_or(0);
+  f.length_units = h.length_units.value_or(0.0);
+  f.payload_t = h.payload_t.value_or(0.0);
+  f.loco_type = h.loco_type.value_or("");
+  return f;
+}
+
 }  // namespace ltd::analysis

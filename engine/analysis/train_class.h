@@ -10,6 +10,7 @@
 #include "engine/analysis/rules.h"
 #include "engine/analysis/timeline.h"
 #include "engine/analysis/trip_record.h"
+#include "engine/consist.h"
 
 namespace ltd::analysis {
 
@@ -18,6 +19,11 @@ enum class TrainKind { HeavyHaul, OrdinaryFreight, Passenger, LightEngine, Unkno
 const char* to_string(TrainKind k);
 // "heavy haul", "ordinary freight", ... (rule messages)
 const char* label(TrainKind k);
+
+// The header facts the equivalent consist is built from (engine/consist.h):
+// 总重, 辆数, 计长, 载重, 机车型号; an absent one is 0 / "". One mapping for the
+// store's trip context, line inference's tests and its benchmark.
+engine::HeaderFacts header_facts(const TripHeader& h);
 
 struct TrainClassOptions {
   // The LKJ's own split (depot-checks "Heavy-haul mode"): >= 60 cars or

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/analysis/train_class.h"
 #include "engine/catalogue.h"
 #include "engine/consist.h"
 
@@ -155,12 +156,7 @@ TripContext resolve_trip_context(Connection& db, const StoredTrip& trip,
     c.consist_note = "no formation and no 总重/辆数 in the header: no reconstruction";
     return c;
   }
-  engine::HeaderFacts f;
-  f.gross_t = *h.gross_t;
-  f.cars = *h.cars;
-  f.length_units = h.length_units.value_or(0.0);
-  f.payload_t = h.payload_t.value_or(0.0);
-  f.loco_type = h.loco_type.value_or("");
+  engine::HeaderFacts f = analysis::header_facts(h);
   std::string note = "equivalent consist from the header";
   if (f.loco_type.empty()) {
     note += "; no locomotive type (机车型号) in the header, HXD1 assumed";

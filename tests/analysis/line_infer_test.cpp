@@ -35,6 +35,7 @@
 #include <functional>
 
 #include "engine/analysis/line_infer.h"
+#include "engine/analysis/train_class.h"
 #include "engine/analysis/trip_analysis.h"
 #include "engine/catalogue.h"
 #include "engine/consist.h"
@@ -83,14 +84,8 @@ struct Fleet {
 };
 
 std::unique_ptr<engine::TrainSetup> equivalent_train(const analysis::TripHeader& h) {
-  engine::HeaderFacts f;
-  f.gross_t = h.gross_t.value_or(0.0);
-  f.cars = h.cars.value_or(0);
-  f.length_units = h.length_units.value_or(0.0);
-  f.payload_t = h.payload_t.value_or(0.0);
-  f.loco_type = h.loco_type.value_or("");
   auto t = std::make_unique<engine::TrainSetup>();
-  t->consist = engine::equivalent_consist(f, engine::Catalogue::builtin());
+  t->consist = engine::equivalent_consist(analysis::header_facts(h), engine::Catalogue::builtin());
   return t;
 }
 
